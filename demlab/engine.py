@@ -1,0 +1,510 @@
+"""The compiled engine: Taichi fields for one scene's shape and the kernels that advance it.
+
+What one step does (`step_body`, the lecture's improved algorithm):
+
+    1. drift          x_k from v_{k-1/2}; v_k estimate for the dashpots       (integrators.py)
+    2. neighbours     every n_v steps, or when a grain moved more than skin/2 (neighbors.py)
+    3. pair forces    F_ij for every listed pair, tangential springs kept      (contact/)
+    4. gather + kick  F_i = m g + sum_j F_ij + walls; a_k; v_{k+1/2}           (integrators.py)
+
+An `Engine` is compiled for a `Config` (which physics exist: `ti.static` branches leave the rest
+out) and capacities (grains N, listed pairs P, grid buckets C, walls W). Kernels read every
+parameter (dt, k_n, mu, ...) from fields, so a new scene with the same physics and capacities
+reuses a pooled engine without compiling again (`acquire` / `release`).
+
+Two ways to run the same step body: `advance(k)` loops k steps inside one kernel launch (serial,
+one thread, no launch overhead: small scenes, deterministic runs), `step_parallel()` runs one step
+with every loop parallel (large scenes). Both stop cleanly on a halt (a fault, a full list, a
+host-side rebuild) and leave a state from which the host resumes.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+import taichi as ti
+
+from .contact import ContactLaw
+from .contact import damping as dmp
+from . import history, neighbors
+
+# halt codes (st[HALT]); below 10 the host resumes after acting, from 10 on it raises
+OK, HOST_REBUILD, OVERFLOW = 0, 1, 2
+TUNNEL, OVERLAP, NAN, FAR = 10, 11, 12, 13
+HALT_NAMES = {TUNNEL: "tunnel", OVERLAP: "overlap", NAN: "nan", FAR: "far"}
+
+SCAN_BLOCK = 1024
+
+
+@dataclass(frozen=True)
+class Config:
+    """Static choices the kernels are compiled with. Everything else is a runtime parameter."""
+
+    law: ContactLaw
+    damping: int            # damping mode of the normal dashpot (contact/damping.py)
+    tdamping: int           # NONE, CONSTANT or MASS for the tangential dashpot
+    integrator: object
+    broadphase: object
+    walls: bool
+    gravity: bool
+    precision: str = "f64"
+    energy: bool = True     # dissipation and wall-work bookkeeping
+
+    @property
+    def friction(self):
+        return self.law.tangential is not None
+
+    @property
+    def rolling(self):
+        return self.law.rolling is not None
+
+    def key(self):
+        return (self.law.key(), self.damping, self.tdamping, type(self.integrator), id(type(self.integrator)),
+                type(self.broadphase), self.walls, self.gravity, self.precision, self.energy)
+
+    def physics(self):
+        out = self.law.physics()
+        if self.walls:
+            out.append("walls")
+        if self.gravity:
+            out.append("gravity")
+        return out
+
+
+@ti.data_oriented
+class Engine:
+    # int status slots (st) and float slots (sf)
+    N, NW, NV, STEP, LAST, STAGE, HALT, G1, G2, NPAIRS, NEED, NBUILD, OVF, NFAULT, FORCE = range(15)
+    DT, MAXD2, HVAL, T0 = range(4)
+    # parameter slots (prm)
+    KN, CN, KT, CT, MU, MUR, KR, GX, GY, SKIN, TUNNELF, OVERLAPF, H = range(13)
+    # halt codes, for the modules whose @ti.func receive the engine
+    H_OVERFLOW, H_FAR = OVERFLOW, FAR
+
+    def __init__(self, cfg: Config, N: int, P: int, C: int, W: int):
+        self.cfg, self.N_cap, self.P, self.C, self.W = cfg, N, P, C, W
+        self.law, self.integ, self.bp = cfg.law, cfg.integrator, cfg.broadphase
+        fp = ti.f64 if cfg.precision == "f64" else ti.f32
+        self.fp = fp
+        fb = ti.FieldsBuilder()
+        vec = lambda: ti.Vector.field(2, fp)
+        sca = lambda: ti.field(fp)
+        self.st, self.sf, self.prm = ti.field(ti.i32), ti.field(ti.f64), ti.field(fp)
+        fb.dense(ti.i, 16).place(self.st)
+        fb.dense(ti.i, 8).place(self.sf)
+        fb.dense(ti.i, 16).place(self.prm)
+        # grains
+        self.x, self.v, self.a, self.v_est, self.dx, self.x_ref = vec(), vec(), vec(), vec(), vec(), vec()
+        self.om, self.al, self.om_est, self.dth = sca(), sca(), sca(), sca()
+        self.r, self.m, self.inv_m, self.inv_I = sca(), sca(), sca(), sca()
+        fb.dense(ti.i, N).place(self.x, self.v, self.a, self.v_est, self.dx, self.x_ref,
+                                self.om, self.al, self.om_est, self.dth, self.r, self.m, self.inv_m, self.inv_I)
+        if cfg.energy:
+            self.e_diss, self.e_wall = ti.field(ti.f64), ti.field(ti.f64)
+            fb.dense(ti.i, N).place(self.e_diss, self.e_wall)
+        # the Verlet list and its history (neighbors.py, history.py)
+        neighbors.allocate(self, fb, N, P)
+        # walls and their per-(grain, wall) springs
+        if cfg.walls:
+            self.wall_kind = ti.field(ti.i32)
+            self.wall_p, self.wall_q, self.wall_v = vec(), vec(), vec()
+            fb.dense(ti.i, W).place(self.wall_kind, self.wall_p, self.wall_q, self.wall_v)
+            self.wfn = sca()
+            fb.dense(ti.i, N * W).place(self.wfn)
+            if cfg.friction:
+                self.wdt = sca()
+                fb.dense(ti.i, N * W).place(self.wdt)
+            if cfg.rolling:
+                self.wdr = sca()
+                fb.dense(ti.i, N * W).place(self.wdr)
+        # grid buckets (broadphase/grid.py)
+        if self.bp.name == "grid":
+            self.cell = ti.Vector.field(2, ti.i32)
+            self.cell_list = ti.field(ti.i32)
+            fb.dense(ti.i, N).place(self.cell, self.cell_list)
+            self.cell_count, self.cell_fill, self.cell_start = ti.field(ti.i32), ti.field(ti.i32), ti.field(ti.i32)
+            fb.dense(ti.i, C).place(self.cell_count, self.cell_fill)
+            fb.dense(ti.i, C + 1).place(self.cell_start)
+        self.blk = ti.field(ti.i32)
+        fb.dense(ti.i, max(N, C, 2 * P) // SCAN_BLOCK + 2).place(self.blk)
+        self._tree = fb.finalize()
+        self.bytes = self._estimate_bytes()
+
+    def destroy(self):
+        self._tree.destroy()
+
+    def _estimate_bytes(self):
+        b = 8 if self.cfg.precision == "f64" else 4
+        per_grain = b * (2 * 6 + 8) + 4 * 8
+        per_pair = b * 8 + 4 * 6
+        return self.N_cap * per_grain + self.P * per_pair + self.C * 12 + self.N_cap * self.W * 3 * b
+
+    # ------------------------------------------------------------------ small helpers
+    @ti.func
+    def go(self):
+        return self.st[Engine.HALT] == OK
+
+    @ti.func
+    def go_build(self):
+        return self.st[Engine.HALT] == OK and self.st[Engine.NEED] == 1
+
+    @ti.func
+    def fault(self, code, i, j, value):
+        """Record the first fault of the step: the grain(s), the code and a measured value."""
+        if ti.atomic_add(self.st[Engine.NFAULT], 1) == 0:
+            self.st[Engine.G1] = i
+            self.st[Engine.G2] = j
+            self.sf[Engine.HVAL] = value
+            self.st[Engine.HALT] = code
+
+    @ti.func
+    def near(self, i, j):
+        d = self.x[j] - self.x[i]
+        cut = self.r[i] + self.r[j] + self.prm[Engine.SKIN]
+        return d.dot(d) < cut * cut
+
+    @ti.func
+    def scan(self, src: ti.template(), dst: ti.template(), m):
+        """Exclusive prefix sum of src[0:m] into dst[0:m], dst[m] = total; blocked so that only
+        m / SCAN_BLOCK additions are serial (runs only during a rebuild)."""
+        nb = (m + SCAN_BLOCK - 1) // SCAN_BLOCK
+        for b in range(nb):
+            if self.go_build():
+                s = 0
+                for k in range(b * SCAN_BLOCK, ti.min((b + 1) * SCAN_BLOCK, m)):
+                    s += src[k]
+                self.blk[b] = s
+        for _ in range(1):
+            if self.go_build():
+                acc = 0
+                for b in range(nb):
+                    t = self.blk[b]
+                    self.blk[b] = acc
+                    acc += t
+                dst[m] = acc
+        for b in range(nb):
+            if self.go_build():
+                acc = self.blk[b]
+                for k in range(b * SCAN_BLOCK, ti.min((b + 1) * SCAN_BLOCK, m)):
+                    dst[k] = acc
+                    acc += src[k]
+
+    # ------------------------------------------------------------------ the step
+    @ti.func
+    def step_body(self):
+        self.drift()
+        self.decide_rebuild()
+        if ti.static(not self.bp.on_host):
+            neighbors.rebuild(self)
+        self.pair_forces(True)
+        self.gather(True)
+        self.end_step()
+
+    @ti.func
+    def drift(self):
+        dt = self.sf[Engine.DT]
+        for i in range(self.st[Engine.N]):
+            if self.go() and self.st[Engine.STAGE] == 0:
+                self.integ.drift(self, i, dt)
+                d = self.x[i] - self.x_ref[i]
+                ti.atomic_max(self.sf[Engine.MAXD2], ti.cast(d.dot(d), ti.f64))
+                step_len = self.dx[i].norm()
+                if step_len > self.prm[Engine.TUNNELF] * self.r[i]:
+                    self.fault(TUNNEL, i, -1, step_len / self.r[i])
+                if not (ti.abs(self.x[i][0]) < 1e300 and ti.abs(self.x[i][1]) < 1e300):
+                    self.fault(NAN, i, -1, 0.0)
+
+    @ti.func
+    def decide_rebuild(self):
+        if self.go():
+            self.st[Engine.STAGE] = 1
+            half_skin = 0.5 * self.prm[Engine.SKIN]
+            k = self.st[Engine.STEP] + 1
+            need = 0
+            if k - self.st[Engine.LAST] >= self.st[Engine.NV] or self.sf[Engine.MAXD2] > half_skin * half_skin \
+                    or self.st[Engine.FORCE] == 1:
+                need = 1
+            self.st[Engine.NEED] = need
+            if ti.static(self.bp.on_host):
+                if need == 1:
+                    self.st[Engine.HALT] = HOST_REBUILD
+
+    @ti.func
+    def end_step(self):
+        if self.go():
+            self.st[Engine.STAGE] = 0
+            self.st[Engine.STEP] += 1
+
+    @ti.func
+    def m_eff(self, i, j):
+        return 1.0 / (self.inv_m[i] + self.inv_m[j])
+
+    @ti.func
+    def contact(self, dn, vn, du, vt, dth, ht, hr, m_eff, r_eff, incr: ti.template()):
+        """The contact law at one contact, in its local frame (n, t).
+
+        dn: delta_n (< 0); vn: d(delta_n)/dt; du, vt: tangential displacement increment and
+        velocity; dth: relative rotation increment; ht, hr: tangential and rolling history.
+        Returns (F_n, F_t, M_r, new ht, new hr, dissipated energy of this step)."""
+        p = ti.static(self.prm)
+        dt = self.sf[Engine.DT]
+        du_e, dth_e = du, dth
+        if ti.static(not incr):      # the initial force evaluation integrates no displacement
+            du_e, dth_e = 0.0, 0.0
+        gn = dmp.gamma(self.cfg.damping, p[Engine.CN], m_eff, p[Engine.KN])
+        fn = self.law.normal.force(dn, vn, p[Engine.KN], gn)
+        diss = gn * vn * vn * dt
+        ft, mr, ht_new, hr_new = 0.0, 0.0, ht, hr
+        if ti.static(self.cfg.friction):
+            gt = dmp.gamma(self.cfg.tdamping, p[Engine.CT], m_eff, p[Engine.KT])
+            ft, ht_new = self.law.tangential.update(ht, du_e, vt, fn,
+                                                    p[Engine.KT], gt, p[Engine.MU])
+            slip = du_e - (ht_new - ht)
+            diss += gt * vt * vt * dt + ti.abs((ft + gt * vt) * slip)
+        if ti.static(self.cfg.rolling):
+            kr = p[Engine.KR]
+            if kr < 0:
+                kr = (p[Engine.KT] if ti.static(self.cfg.friction) else p[Engine.KN]) * r_eff * r_eff
+            mr, hr_new = self.law.rolling.update(hr, dth_e, fn, kr,
+                                                 p[Engine.MUR], r_eff)
+            diss += ti.abs(mr * (dth_e - (hr_new - hr)))
+        return fn, ft, mr, ht_new, hr_new, diss
+
+    @ti.func
+    def pair_forces(self, incr: ti.template()):
+        """Force of every listed pair, stored per pair (gathered per grain afterwards, so that
+        every sum runs in a fixed order: runs are reproducible bit for bit on any thread count)."""
+        for q in range(self.st[Engine.NPAIRS]):
+            if self.go():
+                i, j = self.pair_i[q], self.pair_j[q]
+                d = self.x[j] - self.x[i]
+                dist = d.norm()
+                dn = dist - self.r[i] - self.r[j]
+                if dn < 0.0:
+                    n = d / dist
+                    t = ti.Vector([-n[1], n[0]])
+                    ri, rj = self.r[i], self.r[j]
+                    vrel = self.v_est[i] - self.v_est[j]
+                    vn = -vrel.dot(n)
+                    vt = vrel.dot(t) + self.om_est[i] * ri + self.om_est[j] * rj
+                    du = (self.dx[i] - self.dx[j]).dot(t) + self.dth[i] * ri + self.dth[j] * rj
+                    ht, hr = 0.0, 0.0
+                    if ti.static(self.cfg.friction):
+                        ht = self.pair_dt[q]
+                    if ti.static(self.cfg.rolling):
+                        hr = self.pair_dr[q]
+                    fn, ft, mr, ht, hr, diss = self.contact(dn, vn, du, vt, self.dth[i] - self.dth[j], ht, hr,
+                                                            self.m_eff(i, j), ri * rj / (ri + rj), incr)
+                    self.pf[q] = -fn * n + ft * t
+                    self.pft[q] = ft
+                    self.pfn[q] = fn
+                    if ti.static(self.cfg.friction):
+                        self.pair_dt[q] = ht
+                    if ti.static(self.cfg.rolling):
+                        self.pair_dr[q] = hr
+                        self.pmr[q] = mr
+                    if ti.static(self.cfg.energy):
+                        self.pdiss[q] = diss
+                    if -dn > self.prm[Engine.OVERLAPF] * ti.min(ri, rj):
+                        self.fault(OVERLAP, i, j, -dn / ti.min(ri, rj))
+                else:
+                    self.pf[q] = ti.Vector([0.0, 0.0])
+                    self.pft[q] = 0.0
+                    self.pfn[q] = 0.0
+                    if ti.static(self.cfg.friction):
+                        self.pair_dt[q] = 0.0      # the spring is reset when the contact opens
+                    if ti.static(self.cfg.rolling):
+                        self.pair_dr[q] = 0.0
+                        self.pmr[q] = 0.0
+                    if ti.static(self.cfg.energy):
+                        self.pdiss[q] = 0.0
+
+    @ti.func
+    def wall_contact(self, i, w, incr: ti.template()):
+        """Force and torque of wall w on grain i (the same law, m* = m_i, r_eff = r_i)."""
+        f = ti.Vector([0.0, 0.0])
+        tq, diss, work = 0.0, 0.0, 0.0
+        dt = self.sf[Engine.DT]
+        tnow = self.sf[Engine.T0] + self.st[Engine.STEP] * dt
+        vw = self.wall_v[w]
+        ri = self.r[i]
+        # n points from the grain's centre towards the wall
+        n = ti.Vector([0.0, 0.0])
+        dn = 1.0
+        if self.wall_kind[w] == 0:
+            p = self.wall_p[w] + vw * tnow
+            s = (self.x[i] - p).dot(self.wall_q[w])
+            dn = s - ri
+            n = -self.wall_q[w]
+        else:
+            a = self.wall_p[w] + vw * tnow
+            ab = self.wall_q[w] - self.wall_p[w]
+            u = ti.min(ti.max((self.x[i] - a).dot(ab) / ab.dot(ab), 0.0), 1.0)
+            d = a + u * ab - self.x[i]
+            dist = d.norm()
+            dn = dist - ri
+            if dist > 0:
+                n = d / dist
+        k = i * self.W + w
+        if dn < 0.0:
+            t = ti.Vector([-n[1], n[0]])
+            vrel = self.v_est[i] - vw
+            vn = -vrel.dot(n)
+            vt = vrel.dot(t) + self.om_est[i] * ri
+            du = (self.dx[i] - vw * dt).dot(t) + self.dth[i] * ri
+            ht, hr = 0.0, 0.0
+            if ti.static(self.cfg.friction):
+                ht = self.wdt[k]
+            if ti.static(self.cfg.rolling):
+                hr = self.wdr[k]
+            fn, ft, mr, ht, hr, diss = self.contact(dn, vn, du, vt, self.dth[i], ht, hr, self.m[i], ri, incr)
+            f = -fn * n + ft * t
+            tq = ri * ft + mr
+            work = f.dot(vw) * dt
+            self.wfn[k] = fn
+            if ti.static(self.cfg.friction):
+                self.wdt[k] = ht
+            if ti.static(self.cfg.rolling):
+                self.wdr[k] = hr
+            if -dn > self.prm[Engine.OVERLAPF] * ri:
+                self.fault(OVERLAP, i, -1 - w, -dn / ri)
+        else:
+            self.wfn[k] = 0.0
+            if ti.static(self.cfg.friction):
+                self.wdt[k] = 0.0
+            if ti.static(self.cfg.rolling):
+                self.wdr[k] = 0.0
+        return f, tq, diss, work
+
+    @ti.func
+    def gather(self, kick: ti.template()):
+        """F_i = m_i g + sum of its pairs + walls, in list order; then the integrator's kick."""
+        dt = self.sf[Engine.DT]
+        for i in range(self.st[Engine.N]):
+            if self.go():
+                f = ti.Vector([0.0, 0.0])
+                if ti.static(self.cfg.gravity):
+                    f = self.m[i] * ti.Vector([self.prm[Engine.GX], self.prm[Engine.GY]])
+                tq = 0.0
+                diss = 0.0
+                ri = self.r[i]
+                for s in range(self.inc_start[i], self.inc_start[i + 1]):
+                    c = self.inc[s]
+                    if c > 0:
+                        q = c - 1
+                        f += self.pf[q]
+                        tq += ri * self.pft[q]
+                        if ti.static(self.cfg.rolling):
+                            tq += self.pmr[q]
+                        if ti.static(self.cfg.energy):
+                            diss += 0.5 * self.pdiss[q]
+                    else:
+                        q = -c - 1
+                        f -= self.pf[q]
+                        tq += ri * self.pft[q]
+                        if ti.static(self.cfg.rolling):
+                            tq -= self.pmr[q]
+                        if ti.static(self.cfg.energy):
+                            diss += 0.5 * self.pdiss[q]
+                if ti.static(self.cfg.walls):
+                    work = 0.0
+                    for w in range(self.st[Engine.NW]):
+                        fw, tw, dw, ww = self.wall_contact(i, w, kick)
+                        f += fw
+                        tq += tw
+                        diss += dw
+                        work += ww
+                    if ti.static(self.cfg.energy):
+                        self.e_wall[i] += work
+                if ti.static(self.cfg.energy):
+                    self.e_diss[i] += diss
+                acc = f * self.inv_m[i]
+                alpha = tq * self.inv_I[i]
+                if not (ti.abs(acc[0]) < 1e300 and ti.abs(acc[1]) < 1e300 and ti.abs(alpha) < 1e300):
+                    self.fault(NAN, i, -1, 0.0)
+                if ti.static(kick):
+                    self.integ.kick(self, i, acc, alpha, dt)
+                else:
+                    self.a[i] = acc
+                    self.al[i] = alpha
+
+    # ------------------------------------------------------------------ kernels
+    @ti.kernel
+    def advance(self, nsteps: ti.i32):
+        """Up to nsteps steps in one launch (serial); stops early on a halt."""
+        ti.loop_config(serialize=True)
+        for _ in range(nsteps):
+            if self.st[Engine.HALT] == OK:
+                self.step_body()
+
+    @ti.kernel
+    def step_parallel(self):
+        """One step, every loop parallel; a no-op once halted."""
+        self.step_body()
+
+    @ti.kernel
+    def rebuild_now(self):
+        """Build the list from the current positions (in-kernel broad phases)."""
+        self.st[Engine.NEED] = 1
+        neighbors.rebuild(self)
+
+    @ti.kernel
+    def save_list(self):
+        """Before the host writes a new list: keep the old one for the springs' hand-over."""
+        history.save_list(self)
+
+    @ti.kernel
+    def finish_host_rebuild(self):
+        """After the host wrote a new list (sap, delaunay): history, incident list, bookkeeping."""
+        neighbors.finish(self)
+
+    @ti.kernel
+    def prime(self, start_factor: ti.f64):
+        """Forces at the initial state, then v <- v0 + start_factor a0 dt (the half-step start)."""
+        dt = self.sf[Engine.DT]
+        for i in range(self.st[Engine.N]):
+            self.v_est[i] = self.v[i]
+            self.om_est[i] = self.om[i]
+            self.dx[i] = ti.Vector([0.0, 0.0])
+            self.dth[i] = 0.0
+        self.pair_forces(False)
+        self.gather(False)
+        for i in range(self.st[Engine.N]):
+            if self.go():
+                self.v[i] += start_factor * dt * self.a[i]
+                self.om[i] += start_factor * dt * self.al[i]
+
+
+# ---------------------------------------------------------------------- the pool
+_pool: dict = {}
+POOL_SIZE = 4
+
+
+def acquire(cfg: Config, N: int, P: int, C: int, W: int) -> Engine:
+    """An engine for these physics and at least these capacities: a pooled one (no compile) or new."""
+    key = cfg.key()
+    bucket = _pool.get(key, [])
+    for k, eng in enumerate(bucket):
+        if eng.N_cap >= N and eng.P >= P and eng.C >= C and eng.W == W and eng.N_cap <= 4 * max(N, 64):
+            bucket.pop(k)
+            # adopt the caller's objects: same classes, so the compiled code is the same
+            return eng
+    return Engine(cfg, N, P, C, W)
+
+
+def release(eng: Engine) -> None:
+    """Give an engine back: kept for reuse (its kernels stay compiled) or destroyed."""
+    bucket = _pool.setdefault(eng.cfg.key(), [])
+    bucket.append(eng)
+    total = sum(len(b) for b in _pool.values())
+    if total > POOL_SIZE:
+        for b in _pool.values():
+            if b:
+                b.pop(0).destroy()
+                break
+
+
+def clear_pool() -> None:
+    for b in _pool.values():
+        for eng in b:
+            eng.destroy()
+    _pool.clear()

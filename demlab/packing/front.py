@@ -1,0 +1,2 @@
+def pack_front(req):
+    raise NotImplementedError

@@ -1,0 +1,2 @@
+def pack_voronoi(req):
+    raise NotImplementedError

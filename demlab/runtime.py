@@ -1,0 +1,71 @@
+"""The one place that calls ti.init: architecture, threads, offline cache.
+
+Taichi can be initialised once per process (re-initialising destroys every field), so demlab
+initialises lazily on the first simulation and refuses a conflicting request while engines live.
+Precision is not a runtime setting here: every field carries its own dtype (f64 or f32).
+
+Environment: DEMLAB_ARCH (cpu|gpu), DEMLAB_THREADS (CPU threads), DEMLAB_DEBUG=1 (bounds checks).
+"""
+from __future__ import annotations
+
+import os
+
+import taichi as ti
+
+from .errors import SceneError
+
+_state = {"arch": None, "threads": None}
+
+
+def _arch(name: str):
+    if name == "cpu":
+        return ti.cpu
+    if name == "gpu":
+        return ti.gpu
+    raise SceneError(f"run.arch = {name!r} is unknown; fix: use \"cpu\" or \"gpu\"")
+
+
+def init(arch: str | None = None, threads: int | None = None) -> str:
+    """Initialise Taichi once; later calls with the same (or no) request are free.
+
+    Returns the architecture in use ("cpu" or the GPU backend's name)."""
+    arch = arch or os.environ.get("DEMLAB_ARCH", "cpu")
+    if threads is None and os.environ.get("DEMLAB_THREADS"):
+        threads = int(os.environ["DEMLAB_THREADS"])
+    if _state["arch"] is not None:
+        if arch != _state["arch"] or (threads is not None and threads != _state["threads"]):
+            raise SceneError(
+                f"run.arch = {arch!r} (threads={threads}) but this process already runs Taichi on "
+                f"{_state['arch']!r} (threads={_state['threads']}); Taichi cannot switch inside a process. "
+                f"fix: start a new Python process, or call demlab.runtime.reset() when no simulation is alive")
+        return _state["backend"]
+    kw = dict(arch=_arch(arch), default_fp=ti.f64, default_ip=ti.i32, offline_cache=True,
+              log_level=ti.WARN, debug=os.environ.get("DEMLAB_DEBUG") == "1")
+    if threads is not None:
+        kw["cpu_max_num_threads"] = int(threads)
+    ti.init(**kw)
+    backend = str(ti.lang.impl.current_cfg().arch).split(".")[-1]
+    _state.update(arch=arch, threads=threads, backend=backend)
+    return backend
+
+
+def is_initialised() -> bool:
+    return _state["arch"] is not None
+
+
+def threads() -> int:
+    """CPU threads Taichi uses (its default is the number of cores)."""
+    return _state["threads"] or os.cpu_count() or 1
+
+
+def backend() -> str | None:
+    return _state.get("backend")
+
+
+def reset() -> None:
+    """Forget the Taichi runtime (every field dies): only when no simulation is alive."""
+    from . import engine
+    engine.clear_pool()
+    if _state["arch"] is not None:
+        ti.reset()
+    _state.update(arch=None, threads=None, backend=None)

@@ -1,0 +1,459 @@
+"""What a simulation is made of: grains, contact law, walls and run settings; TOML in and out.
+
+A scene written in Python and the same scene in a TOML file mean the same thing:
+
+>>> import numpy as np
+>>> s = Scene(x=np.array([[0.0, 1.0], [0.0, 0.0]]), r=np.array([0.5, 0.5]),
+...           contact=Contact(kn=1e5, restitution=0.5), run=Run(steps=10))
+>>> s.n, s.m.round(4).tolist()
+(2, [0.7854, 0.7854])
+>>> Scene.from_toml_string(s.to_toml_string()).run.steps
+10
+
+Masses are areal (2D disks): m = density pi r^2, I = m r^2 / 2. Units are the user's (consistent).
+"""
+from __future__ import annotations
+
+import math
+import os
+import tomllib
+from dataclasses import dataclass, field, fields, asdict
+from typing import Any
+
+import numpy as np
+
+from .errors import SceneError
+from .walls import Wall
+
+
+@dataclass
+class Contact:
+    """The contact law's parameters ([contact] in a scene file).
+
+    kn: normal stiffness (force/length). Damping: one of restitution (0 < e <= 1), gamma_n (force
+    per velocity) or gamma_n_mass (1/time, gamma_n = gamma_n_mass m*: LAMMPS' convention); none of
+    them: an elastic contact. kt and mu: tangential spring and Coulomb friction (omit both for
+    frictionless grains: no tangential code is compiled); gamma_t or gamma_t_mass: tangential
+    dashpot. mu_roll (and k_roll, default kt r*^2): rolling resistance, compiled only if > 0.
+    """
+
+    kn: float = 1.0e5
+    restitution: float | None = None
+    gamma_n: float | None = None
+    gamma_n_mass: float | None = None
+    kt: float | None = None
+    mu: float | None = None
+    gamma_t: float | None = None
+    gamma_t_mass: float | None = None
+    mu_roll: float = 0.0
+    k_roll: float | None = None
+
+    @property
+    def friction(self) -> bool:
+        return self.kt is not None
+
+    @property
+    def rolling(self) -> bool:
+        return bool(self.mu_roll)
+
+
+@dataclass
+class Run:
+    """How to run ([run] in a scene file). See README for each key."""
+
+    gravity: tuple = (0.0, 0.0)
+    dt: float | None = None
+    dt_factor: float | None = None
+    duration: float | None = None
+    steps: int | None = None
+    broadphase: str = "grid"
+    neighbor_every: int = 10
+    skin: float | None = None
+    output_every: int = 100
+    check_dt: bool = True
+    deterministic: bool = False
+    arch: str = "cpu"
+    precision: str = "f64"
+    integrator: str = "leapfrog"
+    overlap_tolerance: float = 0.05
+
+
+PARTICLE_KEYS = {"x", "r", "v", "omega", "density", "file", "fixed"}
+PACKING_KEYS = {"method", "n", "radius", "box", "seed", "fraction", "saturate", "container", "variant",
+                "lattice", "iterations"}
+TOP_KEYS = {"particles", "packing", "contact", "walls", "run", "name"}
+
+
+@dataclass
+class Scene:
+    """Grains (x: (n, 2), r: (n,), v: (n, 2), omega: (n,)), density (scalar or (n,)), fixed grains
+    (bool (n,): immobile, e.g. a rough slope), contact law, walls and run settings."""
+
+    x: np.ndarray
+    r: np.ndarray
+    v: np.ndarray | None = None
+    omega: np.ndarray | None = None
+    density: Any = 1.0
+    fixed: np.ndarray | None = None
+    contact: Contact = field(default_factory=Contact)
+    walls: list = field(default_factory=list)
+    run: Run = field(default_factory=Run)
+    packing: dict | None = None
+    name: str = "scene"
+
+    def __post_init__(self):
+        self.x = _array(self.x, "particles.x", float)
+        self.r = _array(self.r, "particles.r", float)
+        n = len(self.r)
+        self.v = np.zeros((n, 2)) if self.v is None else _array(self.v, "particles.v", float)
+        self.omega = np.zeros(n) if self.omega is None else _array(self.omega, "particles.omega", float)
+        self.fixed = np.zeros(n, bool) if self.fixed is None else _fixed_mask(self.fixed, n)
+        self.walls = [w if isinstance(w, Wall) else wall_from_dict(w, k) for k, w in enumerate(self.walls)]
+        if isinstance(self.contact, dict):
+            self.contact = _dataclass_from(Contact, self.contact, "contact")
+        if isinstance(self.run, dict):
+            self.run = _dataclass_from(Run, self.run, "run")
+        self.validate()
+
+    # -------------------------------------------------------------- derived
+    @property
+    def n(self) -> int:
+        return len(self.r)
+
+    @property
+    def m(self) -> np.ndarray:
+        return np.broadcast_to(np.asarray(self.density, float), self.r.shape) * math.pi * self.r ** 2
+
+    @property
+    def inertia(self) -> np.ndarray:
+        return 0.5 * self.m * self.r ** 2
+
+    def skin(self) -> float:
+        """The neighbour skin: given, or a tenth of the mean diameter."""
+        return self.run.skin if self.run.skin is not None else 0.2 * float(np.mean(self.r))
+
+    # -------------------------------------------------------------- checks
+    def validate(self) -> None:
+        """Raise SceneError naming the field, the grain and the fix for anything unusable."""
+        x, r, n = self.x, self.r, self.n
+        if r.ndim != 1 or n == 0:
+            raise SceneError(f"particles.r must be a non-empty list of radii, got shape {r.shape}")
+        _shape(x, (n, 2), "particles.x", "one [x, y] pair per grain")
+        _shape(self.v, (n, 2), "particles.v", "one [vx, vy] pair per grain")
+        _shape(self.omega, (n,), "particles.omega", "one angular velocity per grain")
+        for name, a in (("x", x), ("r", r), ("v", self.v), ("omega", self.omega)):
+            bad = np.flatnonzero(~np.isfinite(a).reshape(n, -1).all(axis=1))
+            if len(bad):
+                raise SceneError(f"particles.{name} of grain {bad[0]} is not finite ({a[bad[0]]}); fix: give finite numbers")
+        bad = np.flatnonzero(r <= 0)
+        if len(bad):
+            raise SceneError(f"particles.r of grain {bad[0]} is {r[bad[0]]}: radii must be > 0; fix: give a positive radius")
+        dens = np.broadcast_to(np.asarray(self.density, float), r.shape) if np.ndim(self.density) == 0 or \
+            np.shape(self.density) == r.shape else None
+        if dens is None:
+            raise SceneError(f"particles.density must be one number or one per grain ({n}); got shape {np.shape(self.density)}")
+        bad = np.flatnonzero(~(np.isfinite(dens) & (dens > 0)))
+        if len(bad):
+            raise SceneError(f"particles.density of grain {bad[0]} is {dens[bad[0]]}: it must be > 0; fix: e.g. density = 1.0")
+        self._validate_contact()
+        self._validate_run()
+        self._validate_overlaps()
+
+    def _validate_contact(self):
+        c = self.contact
+        _positive(c.kn, "contact.kn", "e.g. kn = 1.0e5")
+        given = [k for k in ("restitution", "gamma_n", "gamma_n_mass") if getattr(c, k) is not None]
+        if len(given) > 1:
+            raise SceneError(f"contact: {' and '.join(given)} both set the normal damping; fix: keep one of them")
+        if c.restitution is not None and not (0.0 < c.restitution <= 1.0):
+            raise SceneError(f"contact.restitution = {c.restitution} must lie in (0, 1]; fix: e.g. restitution = 0.5")
+        for k in ("gamma_n", "gamma_n_mass", "gamma_t", "gamma_t_mass", "mu_roll"):
+            val = getattr(c, k)
+            if val is not None and not (np.isfinite(val) and val >= 0):
+                raise SceneError(f"contact.{k} = {val} must be >= 0 and finite")
+        if c.kt is not None:
+            _positive(c.kt, "contact.kt", "e.g. kt = 2/7 kn, or omit kt and mu for frictionless grains")
+            if c.mu is None:
+                raise SceneError("contact.kt is set but contact.mu is not; fix: give mu (e.g. mu = 0.5), or omit kt")
+            if not (np.isfinite(c.mu) and c.mu >= 0):
+                raise SceneError(f"contact.mu = {c.mu} must be >= 0")
+        elif c.mu is not None or c.gamma_t is not None or c.gamma_t_mass is not None:
+            raise SceneError("contact.mu (or gamma_t) needs a tangential spring; fix: give kt (e.g. kt = 2/7 kn), or drop mu")
+        if c.gamma_t is not None and c.gamma_t_mass is not None:
+            raise SceneError("contact: gamma_t and gamma_t_mass both set the tangential damping; fix: keep one")
+        if c.k_roll is not None:
+            _positive(c.k_roll, "contact.k_roll", "e.g. omit it (default kt r*^2)")
+
+    def _validate_run(self):
+        u = self.run
+        if u.dt is not None and u.dt_factor is not None:
+            raise SceneError("run: dt and dt_factor both set the time step; fix: keep one")
+        if u.dt is not None:
+            _positive(u.dt, "run.dt", "e.g. dt = 1e-5, or dt_factor = 0.1")
+        if u.dt_factor is not None:
+            _positive(u.dt_factor, "run.dt_factor", "a fraction of the critical step, e.g. 0.1")
+        if u.duration is not None and u.steps is not None:
+            raise SceneError("run: duration and steps both set the length; fix: keep one")
+        if u.duration is not None and not (np.isfinite(u.duration) and u.duration >= 0):
+            raise SceneError(f"run.duration = {u.duration} must be >= 0")
+        if u.steps is not None and (int(u.steps) != u.steps or u.steps < 0):
+            raise SceneError(f"run.steps = {u.steps} must be a whole number >= 0")
+        for k in ("neighbor_every", "output_every"):
+            val = getattr(u, k)
+            if int(val) != val or val < 1:
+                raise SceneError(f"run.{k} = {val} must be a whole number >= 1")
+        if u.skin is not None and not (np.isfinite(u.skin) and u.skin >= 0):
+            raise SceneError(f"run.skin = {u.skin} must be >= 0 (a length, e.g. a tenth of a diameter)")
+        from . import broadphase, integrators
+        broadphase.get(u.broadphase)
+        integrators.get(u.integrator)
+        if u.precision not in ("f64", "f32"):
+            raise SceneError(f"run.precision = {u.precision!r}; fix: use \"f64\" or \"f32\"")
+        if u.arch not in ("cpu", "gpu"):
+            raise SceneError(f"run.arch = {u.arch!r}; fix: use \"cpu\" or \"gpu\"")
+        g = np.asarray(u.gravity, float)
+        if g.shape != (2,) or not np.all(np.isfinite(g)):
+            raise SceneError(f"run.gravity = {u.gravity!r} must be two finite numbers, e.g. [0.0, -9.81]")
+        _positive(u.overlap_tolerance, "run.overlap_tolerance", "a fraction of the smaller radius, e.g. 0.05")
+
+    def _validate_overlaps(self):
+        """Grains overlapping each other or a wall by more than overlap_tolerance x the smaller radius."""
+        tol = self.run.overlap_tolerance
+        x, r = self.x, self.r
+        if self.n > 1:
+            from scipy.spatial import cKDTree
+            pairs = cKDTree(x).query_pairs(2.0 * float(r.max()), output_type="ndarray")
+            if len(pairs):
+                i, j = pairs[:, 0], pairs[:, 1]
+                ov = r[i] + r[j] - np.linalg.norm(x[i] - x[j], axis=1)
+                rel = ov / np.minimum(r[i], r[j])
+                k = int(np.argmax(rel))
+                if rel[k] > tol:
+                    raise SceneError(
+                        f"particles: grains {i[k]} and {j[k]} overlap by {ov[k]:.3g} ({rel[k]:.0%} of the smaller "
+                        f"radius; tolerance {tol:.0%}); fix: move them apart, build the state with a packer, "
+                        f"or raise run.overlap_tolerance")
+        for w, wall in enumerate(self.walls):
+            if wall.kind == "line":
+                s = (x - wall.point) @ wall.normal
+                behind = np.flatnonzero(s < 0)
+                if len(behind):
+                    g = behind[0]
+                    raise SceneError(f"walls[{w}]: grain {g} at {x[g].tolist()} is behind the wall (its centre is on the "
+                                     f"side opposite the inward normal {wall.normal.tolist()}); fix: flip the normal or move the grain")
+                rel = (r - s) / r
+            else:
+                ab = wall.b - wall.a
+                u = np.clip(((x - wall.a) @ ab) / (ab @ ab), 0, 1)
+                rel = (r - np.linalg.norm(wall.a + u[:, None] * ab - x, axis=1)) / r
+            g = int(np.argmax(rel))
+            if rel[g] > tol:
+                raise SceneError(f"walls[{w}]: grain {g} overlaps the wall by {rel[g]:.0%} of its radius (tolerance "
+                                 f"{tol:.0%}); fix: move the grain or the wall")
+
+    # -------------------------------------------------------------- TOML
+    @classmethod
+    def from_toml(cls, path) -> "Scene":
+        with open(path, "rb") as f:
+            try:
+                d = tomllib.load(f)
+            except tomllib.TOMLDecodeError as exc:
+                raise SceneError(f"{path}: not valid TOML ({exc})") from None
+        return cls.from_dict(d, base=os.path.dirname(os.path.abspath(path)))
+
+    @classmethod
+    def from_toml_string(cls, text: str, base: str = ".") -> "Scene":
+        return cls.from_dict(tomllib.loads(text), base=base)
+
+    @classmethod
+    def from_dict(cls, d: dict, base: str = ".") -> "Scene":
+        _keys(d, TOP_KEYS, "the scene file", "")
+        has_p, has_k = "particles" in d, "packing" in d
+        if has_p == has_k:
+            raise SceneError("a scene needs exactly one of [particles] (explicit grains) and [packing] (a packer); "
+                             f"this one has {'both' if has_p else 'neither'}")
+        walls = d.get("walls", [])
+        if not isinstance(walls, list):
+            raise SceneError("walls must be an array of tables: write [[walls]] for each wall")
+        kw = dict(contact=_dataclass_from(Contact, d.get("contact", {}), "contact"),
+                  run=_dataclass_from(Run, d.get("run", {}), "run"),
+                  walls=[wall_from_dict(w, k) for k, w in enumerate(walls)], name=d.get("name", "scene"))
+        if has_p:
+            p = d["particles"]
+            _keys(p, PARTICLE_KEYS, "[particles]", "particles.")
+            if "file" in p:
+                if "x" in p or "r" in p:
+                    raise SceneError("particles: give either file or x and r, not both")
+                cols = read_csv(os.path.join(base, p["file"]))
+                x, r = cols[:, 0:2], cols[:, 2]
+                v = cols[:, 3:5] if cols.shape[1] >= 5 else None
+                om = cols[:, 5] if cols.shape[1] >= 6 else None
+            else:
+                for k in ("x", "r"):
+                    if k not in p:
+                        raise SceneError(f"particles.{k} is missing; fix: give x = [[x, y], ...] and r = [...] or file = \"grains.csv\"")
+                x, r, v, om = p["x"], p["r"], p.get("v"), p.get("omega")
+            return cls(x=x, r=r, v=v, omega=om, density=p.get("density", 1.0), fixed=p.get("fixed"), **kw)
+        req = dict(d["packing"])
+        _keys(req, PACKING_KEYS, "[packing]", "packing.")
+        density = 1.0
+        pk = run_packer(req)
+        return cls(x=pk.x, r=pk.r, density=density, packing=req, **kw)
+
+    def to_dict(self, inline_limit: int = 100000) -> dict:
+        d: dict = {"name": self.name}
+        p = {"x": self.x.tolist(), "r": self.r.tolist()}
+        if np.any(self.v):
+            p["v"] = self.v.tolist()
+        if np.any(self.omega):
+            p["omega"] = self.omega.tolist()
+        p["density"] = self.density.tolist() if np.ndim(self.density) else float(self.density)
+        if np.any(self.fixed):
+            p["fixed"] = np.flatnonzero(self.fixed).tolist()
+        d["particles"] = p
+        d["contact"] = {k: v for k, v in asdict(self.contact).items() if v is not None and not (k == "mu_roll" and v == 0)}
+        d["walls"] = [w.to_dict() for w in self.walls]
+        run = {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(self.run).items() if v is not None}
+        d["run"] = run
+        return d
+
+    def to_toml_string(self) -> str:
+        return dumps_toml(self.to_dict())
+
+    def save(self, path) -> None:
+        from .io import atomic_write_text
+        atomic_write_text(path, self.to_toml_string())
+
+
+# ------------------------------------------------------------------ helpers
+def run_packer(req: dict):
+    """Grains from a [packing] request (demlab.packing)."""
+    from . import packing
+    req = dict(req)
+    method = req.pop("method", None)
+    if method is None:
+        raise SceneError("packing.method is missing; fix: method = \"grid\" | \"random\" | \"deposit\" | \"voronoi\" | \"front\"")
+    return packing.pack(method, **req)
+
+
+def wall_from_dict(w: dict, k: int) -> Wall:
+    if not isinstance(w, dict):
+        raise SceneError(f"walls[{k}] must be a table with point+normal or a+b")
+    allowed = {"point", "normal", "a", "b", "velocity"}
+    unknown = set(w) - allowed
+    if unknown:
+        raise SceneError(f"walls[{k}]: unknown key {sorted(unknown)[0]!r}; allowed keys: {sorted(allowed)}")
+    vel = w.get("velocity", (0.0, 0.0))
+    try:
+        if "point" in w or "normal" in w:
+            if not ("point" in w and "normal" in w) or "a" in w or "b" in w:
+                raise SceneError(f"walls[{k}]: a line needs point and normal (and no a, b)")
+            return Wall.line(w["point"], w["normal"], vel)
+        if "a" in w and "b" in w:
+            return Wall.segment(w["a"], w["b"], vel)
+    except SceneError as exc:
+        raise SceneError(f"walls[{k}]: {exc}") from None
+    raise SceneError(f"walls[{k}]: give point + normal (an infinite line) or a + b (a segment)")
+
+
+def read_csv(path) -> np.ndarray:
+    """Columns x,y,r[,vx,vy,omega]; '#' comment lines and one header line allowed."""
+    if not os.path.exists(path):
+        raise SceneError(f"particles.file: {path} does not exist")
+    rows = []
+    with open(path) as f:
+        for lineno, line in enumerate(f, 1):
+            s = line.strip()
+            if not s or s.startswith("#"):
+                continue
+            parts = [p.strip() for p in s.split(",")]
+            try:
+                rows.append([float(p) for p in parts])
+            except ValueError:
+                if rows:
+                    raise SceneError(f"particles.file {path}, line {lineno}: {s!r} is not numbers") from None
+                continue        # a header line such as x,y,r
+    if not rows:
+        raise SceneError(f"particles.file {path} has no grains")
+    ncol = {len(r) for r in rows}
+    if len(ncol) != 1 or next(iter(ncol)) not in (3, 5, 6):
+        raise SceneError(f"particles.file {path}: every line needs 3 (x,y,r), 5 (+vx,vy) or 6 (+omega) columns")
+    return np.array(rows, float)
+
+
+def _fixed_mask(fixed, n):
+    a = np.asarray(fixed)
+    if a.dtype == bool:
+        if a.shape != (n,):
+            raise SceneError(f"particles.fixed: {a.shape[0]} flags for {n} grains; fix: one flag per grain, or a list of indices")
+        return a.copy()
+    idx = a.astype(int).ravel()
+    if len(idx) and (idx.min() < 0 or idx.max() >= n):
+        raise SceneError(f"particles.fixed: index {idx.max() if idx.max() >= n else idx.min()} is not a grain (0..{n-1})")
+    m = np.zeros(n, bool)
+    m[idx] = True
+    return m
+
+
+def _array(a, name, dtype):
+    try:
+        return np.array(a, dtype=dtype)
+    except (ValueError, TypeError):
+        raise SceneError(f"{name} must be numbers (a list of the same length per row)") from None
+
+
+def _shape(a, shape, name, what):
+    if a.shape != shape:
+        raise SceneError(f"{name} has shape {a.shape}, expected {shape}: {what}")
+
+
+def _positive(v, name, fix):
+    if v is None or not (isinstance(v, (int, float, np.floating)) and np.isfinite(v) and v > 0):
+        raise SceneError(f"{name} = {v!r} must be a positive number; fix: {fix}")
+
+
+def _keys(d, allowed, where, prefix):
+    if not isinstance(d, dict):
+        raise SceneError(f"{where} must be a table")
+    for k in d:
+        if k not in allowed:
+            raise SceneError(f"unknown key {prefix}{k} in {where}; allowed keys: {', '.join(sorted(allowed))}")
+
+
+def _dataclass_from(cls, d: dict, table: str):
+    names = {f.name for f in fields(cls)}
+    _keys(d, names, f"[{table}]", f"{table}.")
+    d = dict(d)
+    if "gravity" in d:
+        d["gravity"] = tuple(d["gravity"]) if isinstance(d["gravity"], (list, tuple)) else d["gravity"]
+    return cls(**d)
+
+
+def dumps_toml(d: dict) -> str:
+    """A small TOML writer for scene dictionaries (tables, arrays of tables, numbers, strings, lists)."""
+    def val(v):
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, (int, np.integer)):
+            return str(int(v))
+        if isinstance(v, (float, np.floating)):
+            return repr(float(v)) if np.isfinite(v) else ("inf" if v > 0 else "-inf") if not np.isnan(v) else "nan"
+        if isinstance(v, str):
+            return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+        if isinstance(v, (list, tuple, np.ndarray)):
+            return "[" + ", ".join(val(x) for x in v) + "]"
+        raise TypeError(f"cannot write {type(v)} to TOML")
+
+    out = []
+    for k, v in d.items():
+        if not isinstance(v, (dict, list)) or (isinstance(v, list) and v and not isinstance(v[0], dict)):
+            out.append(f"{k} = {val(v)}")
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out.append(f"\n[{k}]")
+            out += [f"{kk} = {val(vv)}" for kk, vv in v.items()]
+        elif isinstance(v, list) and v and isinstance(v[0], dict):
+            for item in v:
+                out.append(f"\n[[{k}]]")
+                out += [f"{kk} = {val(vv)}" for kk, vv in item.items()]
+    return "\n".join(out) + "\n"

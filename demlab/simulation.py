@@ -1,0 +1,550 @@
+"""A simulation: a scene, a compiled engine, and the host loop that drives it.
+
+>>> import numpy as np
+>>> from demlab import Scene, Contact, Run, Simulation
+>>> s = Scene(x=[[0.0, 0.0]], r=[0.5], run=Run(gravity=(0.0, -10.0), dt=0.01, steps=100))
+>>> sim = Simulation(s)
+>>> sim.run()
+>>> round(float(sim.state()["x"][0, 1]), 6)    # free fall is exact at whole steps: -g t^2 / 2
+-5.0
+>>> sim.close()
+
+The host loop runs the engine in chunks (until the next output or check), reads one small status
+array per chunk, and acts on a halt: a host-side broad phase (sap, delaunay) builds the list, a
+full list is reallocated larger, a fault becomes an error that names the grain, the step, dt and
+the critical estimate.
+"""
+from __future__ import annotations
+
+import json
+import math
+import time
+
+import numpy as np
+
+from . import broadphase as bp_mod
+from . import engine as eng_mod
+from . import integrators, runtime, stability
+from .contact import ContactLaw
+from .engine import Engine
+from .errors import FaultError, SceneError, StabilityError
+from .io import atomic_savez
+from .scene import Scene
+
+# scenes below this many grains run serially in one launch per chunk (launch overhead dominates)
+SERIAL_BELOW = 3000
+
+
+def _next_pow2(k: int) -> int:
+    return 1 << max(int(k - 1).bit_length(), 6)
+
+
+class Simulation:
+    """Build the engine for a scene, set the time step, and advance it.
+
+    Parameters beyond the scene (all optional): `law` (a ContactLaw, e.g. with a student's
+    model), `integrator` and `broadphase` (names or objects), `dt` (overrides the scene), `mode`
+    ("auto" | "serial" | "parallel"), `energy` (bookkeeping of dissipation), `pair_capacity`,
+    `tunnel_fraction` (largest step length / radius, default 0.5), `overlap_limit` (largest overlap /
+    smaller radius before the run is declared blown up, default 0.5), `energy_tolerance`.
+    """
+
+    def __init__(self, scene: Scene, *, law: ContactLaw | None = None, integrator=None, broadphase=None,
+                 dt: float | None = None, mode: str = "auto", energy: bool = True, pair_capacity: int | None = None,
+                 tunnel_fraction: float = 0.5, overlap_limit: float = 0.5, energy_tolerance: float = 0.05,
+                 _prime: bool = True):
+        t_start = time.perf_counter()
+        self.scene = scene
+        runtime.init(scene.run.arch)
+        c = scene.contact
+        if law is None:
+            law = ContactLaw.from_names("hooke", "linear_history" if c.friction else None,
+                                        "sds" if c.rolling else None)
+        if (law.tangential is not None) != c.friction:
+            raise SceneError("the contact law's tangential model and contact.kt disagree; fix: give kt and mu "
+                             "with a tangential model, or neither")
+        if (law.rolling is not None) != c.rolling:
+            raise SceneError("the contact law's rolling model and contact.mu_roll disagree; fix: give mu_roll > 0 "
+                             "with a rolling model, or neither")
+        (dn_mode, dn_coef), (dt_mode, dt_coef) = stability.damping_of(c)
+        self.integrator = integrators.get(integrator or scene.run.integrator)
+        self.broadphase = bp_mod.get(broadphase or scene.run.broadphase)
+        gravity = np.asarray(scene.run.gravity, float)
+        self.cfg = eng_mod.Config(law=law, damping=dn_mode, tdamping=dt_mode, integrator=self.integrator,
+                                  broadphase=self.broadphase, walls=bool(scene.walls),
+                                  gravity=bool(np.any(gravity != 0)), precision=scene.run.precision, energy=energy)
+        self.n = scene.n
+        self.skin = scene.skin()
+        self.mode = mode
+        if mode == "auto":
+            self.mode = "serial" if (self.n < SERIAL_BELOW or runtime.threads() == 1 or scene.run.deterministic) \
+                else "parallel"
+        if self.mode not in ("serial", "parallel"):
+            raise SceneError(f"mode = {mode!r}; fix: \"auto\", \"serial\" or \"parallel\"")
+        self.energy_tolerance = energy_tolerance
+        # capacities: the pairs listed now, with room for the packing to densify
+        pairs_now = bp_mod.SweepAndPrune().pairs(scene.x, scene.r, self.skin)
+        P = pair_capacity or max(int(1.5 * len(pairs_now)) + 2 * self.n, 64)
+        C = _next_pow2(2 * self.n) if self.broadphase.name == "grid" else 1
+        self.eng = eng_mod.acquire(self.cfg, _next_pow2(self.n) if self.n > 64 else self.n, P, C, len(scene.walls))
+        # time step
+        contacts_now = pairs_now[_gaps(scene.x, scene.r, pairs_now) < 0] if len(pairs_now) else pairs_now
+        self.estimate = stability.critical_dt(scene, contacts_now)
+        self.dt = self._choose_dt(dt)
+        self._params = dict(kn=c.kn, cn=dn_coef, kt=c.kt or 0.0, ct=dt_coef, mu=c.mu or 0.0, mur=c.mu_roll,
+                            kr=c.k_roll if c.k_roll is not None else -1.0, gx=gravity[0], gy=gravity[1],
+                            tunnel=tunnel_fraction, overlap=overlap_limit)
+        self._upload(scene)
+        self.t0 = 0.0
+        self.wall_s = 0.0
+        self.steps_done = 0
+        self._compile_s = None
+        self._closed = False
+        self.e0 = None
+        if _prime:
+            self._prime()
+        self.setup_s = time.perf_counter() - t_start
+
+    # ------------------------------------------------------------------ set-up
+    def _choose_dt(self, dt):
+        run = self.scene.run
+        if dt is None:
+            dt = run.dt
+        if dt is None:
+            factor = run.dt_factor if run.dt_factor is not None else 0.1
+            if not math.isfinite(self.estimate.dt):
+                raise SceneError("run.dt_factor needs a critical step, but this scene has no contact mode "
+                                 "(a single grain, no walls); fix: give run.dt")
+            dt = factor * self.estimate.dt
+        if run.check_dt and dt > self.estimate.dt:
+            raise StabilityError(
+                f"run.dt = {dt:.4g} is above the critical time step estimate {self.estimate}; the run would "
+                f"blow up. fix: dt <= {self.estimate.dt:.3g} (e.g. dt_factor = 0.1), or check_dt = false to "
+                f"show the instability on purpose")
+        return float(dt)
+
+    def _upload(self, scene: Scene):
+        e, n = self.eng, self.n
+        N = e.N_cap
+        pad = lambda a, shape=(): np.concatenate([a, np.zeros((N - len(a),) + shape)]) if len(a) < N else a
+        m, inertia = scene.m, scene.inertia
+        inv_m = np.where(scene.fixed, 0.0, 1.0 / m)
+        inv_i = np.where(scene.fixed, 0.0, 1.0 / inertia)
+        for f, a, shape in ((e.x, scene.x, (2,)), (e.v, scene.v, (2,)), (e.x_ref, scene.x, (2,)),
+                            (e.a, np.zeros((n, 2)), (2,)), (e.om, scene.omega, ()), (e.al, np.zeros(n), ()),
+                            (e.r, scene.r, ()), (e.m, m, ()), (e.inv_m, inv_m, ()), (e.inv_I, inv_i, ())):
+            f.from_numpy(pad(np.asarray(a, float), shape).astype(_np_fp(self.cfg.precision)))
+        if self.cfg.walls:
+            rows = np.array([w.as_row() for w in scene.walls])
+            e.wall_kind.from_numpy(rows[:, 0].astype(np.int32))
+            e.wall_p.from_numpy(rows[:, 1:3].astype(_np_fp(self.cfg.precision)))
+            e.wall_q.from_numpy(rows[:, 3:5].astype(_np_fp(self.cfg.precision)))
+            e.wall_v.from_numpy(rows[:, 5:7].astype(_np_fp(self.cfg.precision)))
+            e.wfn.fill(0)
+            if self.cfg.friction:
+                e.wdt.fill(0)
+            if self.cfg.rolling:
+                e.wdr.fill(0)
+        if self.cfg.energy:
+            e.e_diss.fill(0)
+            e.e_wall.fill(0)
+        h = 2.0 * float(scene.r.max()) + self.skin
+        p = self._params
+        prm = np.zeros(16)
+        for slot, val in ((Engine.KN, p["kn"]), (Engine.CN, p["cn"]), (Engine.KT, p["kt"]), (Engine.CT, p["ct"]),
+                          (Engine.MU, p["mu"]), (Engine.MUR, p["mur"]), (Engine.KR, p["kr"]), (Engine.GX, p["gx"]),
+                          (Engine.GY, p["gy"]), (Engine.SKIN, self.skin), (Engine.TUNNELF, p["tunnel"]),
+                          (Engine.OVERLAPF, p["overlap"]), (Engine.H, h)):
+            prm[slot] = val
+        e.prm.from_numpy(prm.astype(_np_fp(self.cfg.precision)))
+        st = np.zeros(16, np.int32)
+        st[Engine.N], st[Engine.NW], st[Engine.NV] = n, len(scene.walls), scene.run.neighbor_every
+        e.st.from_numpy(st)
+        sf = np.zeros(8)
+        sf[Engine.DT] = self.dt
+        e.sf.from_numpy(sf)
+        e.nb_start.fill(0)
+        e.inc_start.fill(0)
+        if self.cfg.friction:
+            e.pair_dt.fill(0)
+        if self.cfg.rolling:
+            e.pair_dr.fill(0)
+
+    def _prime(self):
+        """First neighbour list and forces at t = 0, then the integrator's start (v_1/2 for leapfrog)."""
+        t = time.perf_counter()
+        self._build_list_now()
+        self.eng.prime(float(self.integrator.start_factor))
+        self._check_halt(self.eng.st.to_numpy())
+        self._compile_s = time.perf_counter() - t
+        self.e0 = self.energies()["total"]
+
+    def _build_list_now(self):
+        e = self.eng
+        if self.broadphase.on_host:
+            e.st[Engine.NEED] = 1
+            self._host_rebuild()
+        else:
+            e.rebuild_now()
+            st = e.st.to_numpy()
+            if st[Engine.HALT] == eng_mod.OVERFLOW:
+                self._grow(int(st[Engine.OVF]))
+                self._build_list_now()
+                return
+            self._check_halt(st)
+
+    # ------------------------------------------------------------------ running
+    @property
+    def step_count(self) -> int:
+        return self.steps_done
+
+    @property
+    def t(self) -> float:
+        return self.t0 + self.steps_done * self.dt
+
+    def step(self, k: int = 1) -> None:
+        """Advance k steps (no outputs, no energy check)."""
+        self._ensure_open()
+        t = time.perf_counter()
+        target = self.steps_done + int(k)
+        while self.steps_done < target:
+            remaining = target - self.steps_done
+            if self.mode == "serial":
+                self.eng.advance(remaining)
+            else:
+                for _ in range(min(remaining, 50)):
+                    self.eng.step_parallel()
+            st = self.eng.st.to_numpy()
+            self.steps_done = int(st[Engine.STEP])
+            self._check_halt(st)
+        self.wall_s += time.perf_counter() - t
+
+    def run(self, steps: int | None = None, duration: float | None = None, callback=None, every: int | None = None,
+            check_every: int | None = None, progress: bool = False) -> None:
+        """Advance by `steps` (or `duration`, or the scene's run length). `callback(sim)` is called
+        every `every` steps (default: the scene's output_every); the energy balance is checked every
+        `check_every` steps (default: the same) and a growing total energy stops the run."""
+        if steps is None and duration is None:
+            steps, duration = self.scene.run.steps, self.scene.run.duration
+        if steps is None:
+            if duration is None:
+                raise SceneError("run: give steps or duration (the scene's [run] has neither)")
+            steps = int(round(duration / self.dt))
+        every = every or self.scene.run.output_every
+        check_every = check_every or every
+        from .progress import Progress
+        target = self.steps_done + int(steps)
+        with Progress(int(steps), "demlab run", enabled=progress) as bar:
+            while self.steps_done < target:
+                k = min(target - self.steps_done, every - self.steps_done % every,
+                        check_every - self.steps_done % check_every)
+                before = self.steps_done
+                self.step(k)
+                bar.update(self.steps_done - before)
+                if self.steps_done % check_every == 0:
+                    self.check_energy()
+                if callback is not None and self.steps_done % every == 0:
+                    callback(self)
+
+    def _check_halt(self, st):
+        halt = int(st[Engine.HALT])
+        if halt == eng_mod.OK:
+            return
+        if halt == eng_mod.HOST_REBUILD:
+            self._host_rebuild()
+            return
+        if halt == eng_mod.OVERFLOW:
+            self._grow(int(st[Engine.OVF]))
+            return
+        raise self._fault_error(halt, st)
+
+    def _fault_error(self, halt, st):
+        g1, g2 = int(st[Engine.G1]), int(st[Engine.G2])
+        value = float(self.eng.sf[Engine.HVAL])
+        step = int(st[Engine.STEP]) + 1
+        where = f"at step {step} (t = {self.t0 + step * self.dt:.4g}), dt = {self.dt:.4g}, critical estimate {self.estimate.dt:.4g}"
+        other = f"grain {g2}" if g2 >= 0 else f"wall {-g2 - 1}"
+        if halt == eng_mod.TUNNEL:
+            return FaultError(f"grain {g1} moved {value:.2f} of its radius in one step {where}: it may tunnel "
+                              f"through a grain or a wall. fix: reduce dt (or dt_factor), or the impact speed")
+        if halt == eng_mod.OVERLAP:
+            return StabilityError(f"grain {g1} and {other} overlap by {value:.2f} of the smaller radius {where}: the "
+                                  f"run blew up or the contact is far too soft. fix: reduce dt, or raise kn")
+        if halt == eng_mod.NAN:
+            return StabilityError(f"grain {g1} has a non-finite position or acceleration {where}: the run blew up. "
+                                  f"fix: reduce dt below the estimate")
+        if halt == eng_mod.FAR:
+            return FaultError(f"grain {g1} is {value:.3g} cells from the origin {where}: it left the scene (or blew "
+                              f"up). fix: close the scene with walls, or check its velocity")
+        return FaultError(f"engine halted with code {halt} {where}")
+
+    def _host_rebuild(self):
+        e = self.eng
+        n = self.n
+        x = e.x.to_numpy()[:n].astype(float)
+        pairs = self.broadphase.pairs(x, self.scene.r, self.skin)
+        if len(pairs) > e.P:
+            self._grow(len(pairs))
+            e = self.eng
+        st = e.st.to_numpy()
+        st[Engine.HALT] = eng_mod.OK
+        st[Engine.NEED] = 1
+        e.st.from_numpy(st)
+        e.save_list()
+        start = np.zeros(e.N_cap + 1, np.int32)
+        start[1:n + 1] = np.cumsum(np.bincount(pairs[:, 0], minlength=n)) if len(pairs) else 0
+        start[n + 1:] = start[n]
+        pj = np.zeros(e.P, np.int32)
+        pj[:len(pairs)] = pairs[:, 1]
+        e.nb_start.from_numpy(start)
+        e.pair_j.from_numpy(pj)
+        e.finish_host_rebuild()
+
+    def _grow(self, needed: int):
+        """The list is full: a larger engine, the state carried over, the same step resumed."""
+        old = self.eng
+        state = self.export_state(from_old_list=True)
+        P = int(1.5 * needed) + 1024
+        self.eng = eng_mod.acquire(self.cfg, old.N_cap, P, old.C, old.W)
+        self._upload(self.scene)
+        self.import_state(state)
+        eng_mod.release(old)
+        self.grown = getattr(self, "grown", 0) + 1
+
+    # ------------------------------------------------------------------ state in and out
+    def export_state(self, from_old_list: bool = False) -> dict:
+        """Every array needed to resume bit for bit (numpy, input order)."""
+        e, n = self.eng, self.n
+        st, sf = e.st.to_numpy(), e.sf.to_numpy()
+        npairs = int(st[Engine.NPAIRS])
+        out = {name: getattr(e, name).to_numpy()[:n] for name in
+               ("x", "v", "a", "v_est", "dx", "x_ref", "om", "al", "om_est", "dth")}
+        out["st"], out["sf"] = st, sf
+        start = (e.old_start if from_old_list else e.nb_start).to_numpy()[:n + 1]
+        out["nb_start"] = start
+        out["pair_j"] = (e.old_j if from_old_list else e.pair_j).to_numpy()[:npairs]
+        if self.cfg.friction:
+            out["pair_dt"] = (e.old_dt if from_old_list else e.pair_dt).to_numpy()[:npairs]
+        if self.cfg.rolling:
+            out["pair_dr"] = (e.old_dr if from_old_list else e.pair_dr).to_numpy()[:npairs]
+        if self.cfg.walls:
+            for name in ("wfn",) + (("wdt",) if self.cfg.friction else ()) + (("wdr",) if self.cfg.rolling else ()):
+                out[name] = getattr(e, name).to_numpy()[:n * e.W]
+        if self.cfg.energy:
+            out["e_diss"], out["e_wall"] = e.e_diss.to_numpy()[:n], e.e_wall.to_numpy()[:n]
+        out["steps_done"], out["t0"] = self.steps_done, self.t0
+        return out
+
+    def import_state(self, s: dict) -> None:
+        e, n = self.eng, self.n
+        fp = _np_fp(self.cfg.precision)
+
+        def put(field, a, size):
+            full = np.zeros((size,) + a.shape[1:], dtype=a.dtype)
+            full[:len(a)] = a
+            field.from_numpy(full)
+
+        for name in ("x", "v", "a", "v_est", "dx", "x_ref", "om", "al", "om_est", "dth"):
+            put(getattr(e, name), s[name].astype(fp), e.N_cap)
+        put(e.nb_start, s["nb_start"].astype(np.int32), e.N_cap + 1)
+        put(e.old_start, s["nb_start"].astype(np.int32), e.N_cap + 1)
+        put(e.pair_j, s["pair_j"].astype(np.int32), e.P)
+        put(e.old_j, s["pair_j"].astype(np.int32), e.P)
+        if self.cfg.friction:
+            put(e.pair_dt, s["pair_dt"].astype(fp), e.P)
+            put(e.old_dt, s["pair_dt"].astype(fp), e.P)
+        if self.cfg.rolling:
+            put(e.pair_dr, s["pair_dr"].astype(fp), e.P)
+            put(e.old_dr, s["pair_dr"].astype(fp), e.P)
+        if self.cfg.walls:
+            for name in ("wfn", "wdt", "wdr"):
+                if name in s:
+                    put(getattr(e, name), s[name].astype(fp), e.N_cap * e.W)
+        if self.cfg.energy:
+            put(e.e_diss, s["e_diss"], e.N_cap)
+            put(e.e_wall, s["e_wall"], e.N_cap)
+        st = s["st"].copy()
+        st[Engine.HALT], st[Engine.NFAULT], st[Engine.FORCE] = 0, 0, 1   # the next step rebuilds the list
+        if st[Engine.STAGE] == 1:
+            st[Engine.NEED] = 1
+        e.st.from_numpy(st.astype(np.int32))
+        e.sf.from_numpy(s["sf"])
+        self.steps_done, self.t0 = int(s["steps_done"]), float(s["t0"])
+        if st[Engine.STAGE] == 1:
+            # resumed mid-step (a grown list): rebuild now, the step goes on from the forces
+            self._build_list_now()
+
+    def save_checkpoint(self, path) -> str:
+        """Write the whole state and the scene, atomically (temporary file, then rename)."""
+        s = self.export_state()
+        meta = dict(scene=self.scene.to_toml_string(), dt=self.dt, integrator=self.integrator.name,
+                    broadphase=self.broadphase.name, mode=self.mode, wall_s=self.wall_s, e0=self.e0)
+        return atomic_savez(path, meta=np.array(json.dumps(meta)), **{k: np.asarray(v) for k, v in s.items()})
+
+    @classmethod
+    def from_checkpoint(cls, path, **kw) -> "Simulation":
+        """Resume a run saved by save_checkpoint (in deterministic mode, bit for bit)."""
+        with np.load(path) as z:
+            d = {k: z[k] for k in z.files}
+        meta = json.loads(str(d.pop("meta")))
+        scene = Scene.from_toml_string(meta["scene"])
+        kw.setdefault("integrator", meta["integrator"])
+        kw.setdefault("broadphase", meta["broadphase"])
+        kw.setdefault("mode", meta["mode"])
+        sim = cls(scene, dt=meta["dt"], _prime=False, **kw)
+        sim.import_state(d)
+        sim.e0 = meta["e0"]
+        return sim
+
+    # ------------------------------------------------------------------ results
+    def state(self) -> dict:
+        """t, x (n, 2), v (n, 2), omega (n,) at the current whole step; r, m."""
+        e, n = self.eng, self.n
+        shift = self.integrator.output_shift * self.dt
+        x = e.x.to_numpy()[:n].astype(float)
+        v = e.v.to_numpy()[:n].astype(float) + shift * e.a.to_numpy()[:n]
+        om = e.om.to_numpy()[:n].astype(float) + shift * e.al.to_numpy()[:n]
+        return dict(t=self.t, x=x, v=v, omega=om, r=self.scene.r.copy(), m=self.scene.m.copy())
+
+    def contacts(self) -> dict:
+        """Grain-grain contacts now: pairs (m, 2), delta_n (m,), fn (m,), ft (m,), and wall contacts."""
+        e, n = self.eng, self.n
+        npairs = int(e.st[Engine.NPAIRS])
+        pi, pj = e.pair_i.to_numpy()[:npairs], e.pair_j.to_numpy()[:npairs]
+        x = e.x.to_numpy()[:n].astype(float)
+        pairs = np.stack([pi, pj], 1)
+        dn = _gaps(x, self.scene.r, pairs)
+        touch = dn < 0
+        out = dict(pairs=pairs[touch], delta_n=dn[touch], fn=e.pfn.to_numpy()[:npairs][touch].astype(float),
+                   ft=e.pft.to_numpy()[:npairs][touch].astype(float))
+        if self.cfg.friction:
+            out["delta_t"] = e.pair_dt.to_numpy()[:npairs][touch].astype(float)
+        if self.cfg.rolling:
+            out["theta_r"] = e.pair_dr.to_numpy()[:npairs][touch].astype(float)
+        if self.cfg.walls:
+            W = e.W
+            wfn = e.wfn.to_numpy()[:n * W].reshape(n, W)
+            g, w = np.nonzero(wfn != 0)
+            out["wall_pairs"] = np.stack([g, w], 1)
+            out["wall_fn"] = wfn[g, w].astype(float)
+            out["wall_delta_n"] = self._wall_gaps(x)[g, w]
+            if self.cfg.friction:
+                out["wall_delta_t"] = e.wdt.to_numpy()[:n * W].reshape(n, W)[g, w].astype(float)
+        return out
+
+    def _wall_gaps(self, x):
+        r = self.scene.r
+        out = np.zeros((self.n, len(self.scene.walls)))
+        for k, w in enumerate(self.scene.walls):
+            shift = w.velocity * self.t
+            if w.kind == "line":
+                out[:, k] = (x - (w.point + shift)) @ w.normal - r
+            else:
+                a, ab = w.a + shift, w.b - w.a
+                u = np.clip(((x - a) @ ab) / (ab @ ab), 0, 1)
+                out[:, k] = np.linalg.norm(a + u[:, None] * ab - x, axis=1) - r
+        return out
+
+    def energies(self) -> dict:
+        """kinetic, potential (gravity), elastic (springs), dissipated, wall_work, total = the sum
+        of the first four minus wall_work: constant up to O(dt^2) when the bookkeeping is right."""
+        s = self.state()
+        sc, c = self.scene, self.scene.contact
+        m, inertia = sc.m, sc.inertia
+        mobile = ~sc.fixed
+        ke = 0.5 * float(np.sum((m * np.einsum("ij,ij->i", s["v"], s["v"]) + inertia * s["omega"] ** 2)[mobile]))
+        g = np.asarray(sc.run.gravity, float)
+        pe = -float(np.sum((m * (s["x"] @ g))[mobile]))
+        ct = self.contacts()
+        el = 0.5 * c.kn * float(np.sum(ct["delta_n"] ** 2))
+        if self.cfg.friction:
+            el += 0.5 * c.kt * float(np.sum(ct["delta_t"] ** 2))
+        if self.cfg.walls:
+            el += 0.5 * c.kn * float(np.sum(ct["wall_delta_n"] ** 2))
+            if self.cfg.friction:
+                el += 0.5 * c.kt * float(np.sum(ct["wall_delta_t"] ** 2))
+        diss = work = 0.0
+        if self.cfg.energy:
+            diss = float(np.sum(self.eng.e_diss.to_numpy()[:self.n]))
+            work = float(np.sum(self.eng.e_wall.to_numpy()[:self.n]))
+        return dict(kinetic=ke, potential=pe, elastic=el, dissipated=diss, wall_work=work,
+                    total=ke + pe + el + diss - work)
+
+    def check_energy(self) -> None:
+        """Stop a run whose total energy grows without a source (a numerical instability)."""
+        if self.e0 is None or not self.cfg.energy:
+            return
+        en = self.energies()
+        scale = abs(en["kinetic"]) + abs(en["elastic"]) + abs(en["dissipated"]) + abs(en["wall_work"]) + \
+            abs(en["potential"] - self._pe0()) + 1e-300
+        growth = en["total"] - self.e0
+        if not np.isfinite(growth) or growth > self.energy_tolerance * scale + 1e-12:
+            k = int(np.argmax(np.linalg.norm(self.state()["v"], axis=1)))
+            raise StabilityError(
+                f"the total energy grew by {growth:.3g} ({growth / scale:.1%} of the energy in play) by step "
+                f"{self.steps_done} (t = {self.t:.4g}) with no source: the run is unstable (fastest grain: {k}). "
+                f"dt = {self.dt:.4g}, critical estimate {self.estimate.dt:.4g}; fix: reduce dt")
+
+    def _pe0(self):
+        if not hasattr(self, "_pe0_value"):
+            g = np.asarray(self.scene.run.gravity, float)
+            self._pe0_value = -float(np.sum((self.scene.m * (self.scene.x @ g))[~self.scene.fixed]))
+        return self._pe0_value
+
+    def summary(self) -> dict:
+        """What summary.json holds (see README)."""
+        st = self.eng.st.to_numpy()
+        en = self.energies()
+        ct = self.contacts()
+        d = 2.0 * self.scene.r
+        ov = 0.0
+        if len(ct["pairs"]):
+            i, j = ct["pairs"][:, 0], ct["pairs"][:, 1]
+            ov = float(np.max(-ct["delta_n"] / np.minimum(d[i], d[j])))
+        if self.cfg.walls and len(ct["wall_pairs"]):
+            ov = max(ov, float(np.max(-ct["wall_delta_n"] / d[ct["wall_pairs"][:, 0]])))
+        sps = self.steps_done / self.wall_s if self.wall_s > 0 else 0.0
+        return dict(steps=self.steps_done, t=self.t, dt=self.dt, dt_crit=self.estimate.dt,
+                    dt_crit_mode=self.estimate.mode, wall_s=self.wall_s, setup_s=self.setup_s,
+                    first_step_s=self._compile_s, steps_per_s=sps, particle_steps_per_s=sps * self.n,
+                    n=self.n, kinetic_energy=en["kinetic"], potential_energy=en["potential"],
+                    elastic_energy=en["elastic"], dissipated_energy=en["dissipated"], wall_work=en["wall_work"],
+                    max_overlap_over_diameter=ov, contacts=int(len(ct["pairs"])),
+                    wall_contacts=int(len(ct.get("wall_pairs", []))), broadphase=self.broadphase.name,
+                    integrator=self.integrator.name, physics=self.cfg.physics(), mode=self.mode,
+                    neighbor_rebuilds=int(st[Engine.NBUILD]), pair_capacity=self.eng.P,
+                    engine_bytes=self.eng.bytes, precision=self.cfg.precision, arch=runtime.backend())
+
+    # ------------------------------------------------------------------ life cycle
+    def _ensure_open(self):
+        if self._closed:
+            raise SceneError("this simulation was closed; fix: build a new Simulation")
+
+    def close(self) -> None:
+        """Give the engine back to the pool (its compiled kernels are reused by the next scene)."""
+        if not self._closed:
+            eng_mod.release(self.eng)
+            self._closed = True
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:
+            pass
+
+
+def _np_fp(precision):
+    return np.float64 if precision == "f64" else np.float32
+
+
+def _gaps(x, r, pairs):
+    if len(pairs) == 0:
+        return np.zeros(0)
+    i, j = pairs[:, 0], pairs[:, 1]
+    return np.linalg.norm(x[j] - x[i], axis=1) - r[i] - r[j]
