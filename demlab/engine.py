@@ -28,7 +28,7 @@ from .contact import damping as dmp
 from . import history, neighbors
 
 # halt codes (st[HALT]); below 10 the host resumes after acting, from 10 on it raises
-OK, HOST_REBUILD, OVERFLOW = 0, 1, 2
+OK, HOST_REBUILD, OVERFLOW, REBUILD = 0, 1, 2, 3
 TUNNEL, OVERLAP, NAN, FAR = 10, 11, 12, 13
 HALT_NAMES = {TUNNEL: "tunnel", OVERLAP: "overlap", NAN: "nan", FAR: "far"}
 
@@ -92,12 +92,12 @@ class Engine:
         fb.dense(ti.i, 16).place(self.st)
         fb.dense(ti.i, 8).place(self.sf)
         fb.dense(ti.i, 16).place(self.prm)
-        # grains
-        self.x, self.v, self.a, self.v_est, self.dx, self.x_ref = vec(), vec(), vec(), vec(), vec(), vec()
+        # grains: what the pair loop reads of a partner sits together (one or two cache lines)
+        self.x, self.v_est, self.dx, self.x_ref, self.v, self.a = vec(), vec(), vec(), vec(), vec(), vec()
         self.om, self.al, self.om_est, self.dth = sca(), sca(), sca(), sca()
         self.r, self.m, self.inv_m, self.inv_I = sca(), sca(), sca(), sca()
-        fb.dense(ti.i, N).place(self.x, self.v, self.a, self.v_est, self.dx, self.x_ref,
-                                self.om, self.al, self.om_est, self.dth, self.r, self.m, self.inv_m, self.inv_I)
+        fb.dense(ti.i, N).place(self.x, self.v_est, self.om_est, self.dx, self.dth, self.r, self.inv_m)
+        fb.dense(ti.i, N).place(self.v, self.a, self.om, self.al, self.m, self.inv_I, self.x_ref)
         if cfg.energy:
             self.e_diss, self.e_wall = ti.field(ti.f64), ti.field(ti.f64)
             fb.dense(ti.i, N).place(self.e_diss, self.e_wall)
@@ -190,10 +190,10 @@ class Engine:
 
     # ------------------------------------------------------------------ the step
     @ti.func
-    def step_body(self):
+    def step_body(self, inline_rebuild: ti.template()):
         self.drift()
-        self.decide_rebuild()
-        if ti.static(not self.bp.on_host):
+        self.decide_rebuild(inline_rebuild)
+        if ti.static(inline_rebuild):
             neighbors.rebuild(self)
         self.pair_forces(True)
         self.gather(True)
@@ -214,7 +214,7 @@ class Engine:
                     self.fault(NAN, i, -1, 0.0)
 
     @ti.func
-    def decide_rebuild(self):
+    def decide_rebuild(self, inline_rebuild: ti.template()):
         if self.go():
             self.st[Engine.STAGE] = 1
             half_skin = 0.5 * self.prm[Engine.SKIN]
@@ -224,9 +224,14 @@ class Engine:
                     or self.st[Engine.FORCE] == 1:
                 need = 1
             self.st[Engine.NEED] = need
+            # the host builds the list (sap, delaunay), or launches the rebuild kernel: a parallel
+            # step then avoids some twenty idle rebuild tasks per step
             if ti.static(self.bp.on_host):
                 if need == 1:
                     self.st[Engine.HALT] = HOST_REBUILD
+            elif ti.static(not inline_rebuild):
+                if need == 1:
+                    self.st[Engine.HALT] = REBUILD
 
     @ti.func
     def end_step(self):
@@ -434,17 +439,20 @@ class Engine:
         ti.loop_config(serialize=True)
         for _ in range(nsteps):
             if self.st[Engine.HALT] == OK:
-                self.step_body()
+                self.step_body(not self.bp.on_host)
 
     @ti.kernel
     def step_parallel(self):
-        """One step, every loop parallel; a no-op once halted."""
-        self.step_body()
+        """One step, every loop parallel; a no-op once halted (a rebuild halts it: rebuild_pending)."""
+        self.step_body(False)
 
     @ti.kernel
     def rebuild_now(self):
-        """Build the list from the current positions (in-kernel broad phases)."""
+        """Build the list from the current positions (in-kernel broad phases); also resumes a
+        step halted for its rebuild (REBUILD)."""
         self.st[Engine.NEED] = 1
+        if self.st[Engine.HALT] == REBUILD:
+            self.st[Engine.HALT] = OK
         neighbors.rebuild(self)
 
     @ti.kernel

@@ -82,6 +82,10 @@ class Simulation:
         if self.mode not in ("serial", "parallel"):
             raise SceneError(f"mode = {mode!r}; fix: \"auto\", \"serial\" or \"parallel\"")
         self.energy_tolerance = energy_tolerance
+        # grains are stored in cell order (neighbours near in memory); order[k] = input index
+        self.order = _spatial_order(scene.x, 2.0 * float(scene.r.max()) + self.skin)
+        self.rank = np.empty_like(self.order)
+        self.rank[self.order] = np.arange(self.n)
         # capacities: the pairs listed now, with room for the packing to densify
         pairs_now = bp_mod.SweepAndPrune().pairs(scene.x, scene.r, self.skin)
         P = pair_capacity or max(int(1.5 * len(pairs_now)) + 2 * self.n, 64)
@@ -100,6 +104,8 @@ class Simulation:
         self.steps_done = 0
         self._compile_s = None
         self._closed = False
+        self._chunk = 8
+        self._step_compile_s = None
         self.e0 = None
         if _prime:
             self._prime()
@@ -127,12 +133,13 @@ class Simulation:
         e, n = self.eng, self.n
         N = e.N_cap
         pad = lambda a, shape=(): np.concatenate([a, np.zeros((N - len(a),) + shape)]) if len(a) < N else a
-        m, inertia = scene.m, scene.inertia
-        inv_m = np.where(scene.fixed, 0.0, 1.0 / m)
-        inv_i = np.where(scene.fixed, 0.0, 1.0 / inertia)
-        for f, a, shape in ((e.x, scene.x, (2,)), (e.v, scene.v, (2,)), (e.x_ref, scene.x, (2,)),
-                            (e.a, np.zeros((n, 2)), (2,)), (e.om, scene.omega, ()), (e.al, np.zeros(n), ()),
-                            (e.r, scene.r, ()), (e.m, m, ()), (e.inv_m, inv_m, ()), (e.inv_I, inv_i, ())):
+        o = self.order
+        m, inertia, fixed = scene.m[o], scene.inertia[o], scene.fixed[o]
+        inv_m = np.where(fixed, 0.0, 1.0 / m)
+        inv_i = np.where(fixed, 0.0, 1.0 / inertia)
+        for f, a, shape in ((e.x, scene.x[o], (2,)), (e.v, scene.v[o], (2,)), (e.x_ref, scene.x[o], (2,)),
+                            (e.a, np.zeros((n, 2)), (2,)), (e.om, scene.omega[o], ()), (e.al, np.zeros(n), ()),
+                            (e.r, scene.r[o], ()), (e.m, m, ()), (e.inv_m, inv_m, ()), (e.inv_I, inv_i, ())):
             f.from_numpy(pad(np.asarray(a, float), shape).astype(_np_fp(self.cfg.precision)))
         if self.cfg.walls:
             rows = np.array([w.as_row() for w in scene.walls])
@@ -202,9 +209,23 @@ class Simulation:
     def t(self) -> float:
         return self.t0 + self.steps_done * self.dt
 
+    def _warm(self):
+        """Compile the step kernel before timing anything (a zero-step launch)."""
+        if self._step_compile_s is None:
+            t = time.perf_counter()
+            if self.mode == "serial":
+                self.eng.advance(0)
+            else:
+                st = self.eng.st.to_numpy()
+                self.eng.st[Engine.HALT] = 99         # a halted launch compiles and does nothing
+                self.eng.step_parallel()
+                self.eng.st[Engine.HALT] = int(st[Engine.HALT])
+            self._step_compile_s = time.perf_counter() - t
+
     def step(self, k: int = 1) -> None:
         """Advance k steps (no outputs, no energy check)."""
         self._ensure_open()
+        self._warm()
         t = time.perf_counter()
         target = self.steps_done + int(k)
         while self.steps_done < target:
@@ -212,9 +233,12 @@ class Simulation:
             if self.mode == "serial":
                 self.eng.advance(remaining)
             else:
-                for _ in range(min(remaining, 50)):
+                # launches after a halt are no-ops: the chunk grows while no halt comes
+                for _ in range(min(remaining, self._chunk)):
                     self.eng.step_parallel()
             st = self.eng.st.to_numpy()
+            done = int(st[Engine.STEP]) - self.steps_done
+            self._chunk = min(256, 2 * self._chunk) if done >= self._chunk else max(4, done + 1)
             self.steps_done = int(st[Engine.STEP])
             self._check_halt(st)
         self.wall_s += time.perf_counter() - t
@@ -253,6 +277,9 @@ class Simulation:
         if halt == eng_mod.HOST_REBUILD:
             self._host_rebuild()
             return
+        if halt == eng_mod.REBUILD:
+            self._build_list_now()
+            return
         if halt == eng_mod.OVERFLOW:
             self._grow(int(st[Engine.OVF]))
             return
@@ -260,6 +287,8 @@ class Simulation:
 
     def _fault_error(self, halt, st):
         g1, g2 = int(st[Engine.G1]), int(st[Engine.G2])
+        g1 = int(self.order[g1]) if 0 <= g1 < self.n else g1
+        g2 = int(self.order[g2]) if 0 <= g2 < self.n else g2
         value = float(self.eng.sf[Engine.HVAL])
         step = int(st[Engine.STEP]) + 1
         where = f"at step {step} (t = {self.t0 + step * self.dt:.4g}), dt = {self.dt:.4g}, critical estimate {self.estimate.dt:.4g}"
@@ -282,7 +311,7 @@ class Simulation:
         e = self.eng
         n = self.n
         x = e.x.to_numpy()[:n].astype(float)
-        pairs = self.broadphase.pairs(x, self.scene.r, self.skin)
+        pairs = self.broadphase.pairs(x, self.scene.r[self.order], self.skin)
         if len(pairs) > e.P:
             self._grow(len(pairs))
             e = self.eng
@@ -398,42 +427,46 @@ class Simulation:
 
     # ------------------------------------------------------------------ results
     def state(self) -> dict:
-        """t, x (n, 2), v (n, 2), omega (n,) at the current whole step; r, m."""
-        e, n = self.eng, self.n
+        """t, x (n, 2), v (n, 2), omega (n,) at the current whole step; r, m (input order)."""
+        e, n, rk = self.eng, self.n, self.rank
         shift = self.integrator.output_shift * self.dt
-        x = e.x.to_numpy()[:n].astype(float)
-        v = e.v.to_numpy()[:n].astype(float) + shift * e.a.to_numpy()[:n]
-        om = e.om.to_numpy()[:n].astype(float) + shift * e.al.to_numpy()[:n]
+        x = e.x.to_numpy()[:n].astype(float)[rk]
+        v = (e.v.to_numpy()[:n].astype(float) + shift * e.a.to_numpy()[:n])[rk]
+        om = (e.om.to_numpy()[:n].astype(float) + shift * e.al.to_numpy()[:n])[rk]
         return dict(t=self.t, x=x, v=v, omega=om, r=self.scene.r.copy(), m=self.scene.m.copy())
 
     def contacts(self) -> dict:
-        """Grain-grain contacts now: pairs (m, 2), delta_n (m,), fn (m,), ft (m,), and wall contacts."""
-        e, n = self.eng, self.n
+        """Grain-grain contacts now: pairs (m, 2) of input indices, i < j; delta_n (m,), fn (m,),
+        ft (m,) (tangential force on the first grain along t = n rotated by +90 degrees, n from the
+        first to the second), and wall contacts (wall_pairs: grain, wall)."""
+        e, n, o = self.eng, self.n, self.order
         npairs = int(e.st[Engine.NPAIRS])
         pi, pj = e.pair_i.to_numpy()[:npairs], e.pair_j.to_numpy()[:npairs]
         x = e.x.to_numpy()[:n].astype(float)
         pairs = np.stack([pi, pj], 1)
-        dn = _gaps(x, self.scene.r, pairs)
+        dn = _gaps(x, self.scene.r[o], pairs)
         touch = dn < 0
-        out = dict(pairs=pairs[touch], delta_n=dn[touch], fn=e.pfn.to_numpy()[:npairs][touch].astype(float),
-                   ft=e.pft.to_numpy()[:npairs][touch].astype(float))
+        # input indices; ft is antisymmetric in (i, j): its sign follows the swap
+        a, b = o[pi[touch]], o[pj[touch]]
+        swap = np.where(a > b, -1.0, 1.0)
+        out = dict(pairs=np.stack([np.minimum(a, b), np.maximum(a, b)], 1), delta_n=dn[touch], fn=e.pfn.to_numpy()[:npairs][touch].astype(float),
+                   ft=swap * e.pft.to_numpy()[:npairs][touch].astype(float))
         if self.cfg.friction:
-            out["delta_t"] = e.pair_dt.to_numpy()[:npairs][touch].astype(float)
+            out["delta_t"] = swap * e.pair_dt.to_numpy()[:npairs][touch].astype(float)
         if self.cfg.rolling:
-            out["theta_r"] = e.pair_dr.to_numpy()[:npairs][touch].astype(float)
+            out["theta_r"] = swap * e.pair_dr.to_numpy()[:npairs][touch].astype(float)
         if self.cfg.walls:
             W = e.W
             wfn = e.wfn.to_numpy()[:n * W].reshape(n, W)
             g, w = np.nonzero(wfn != 0)
-            out["wall_pairs"] = np.stack([g, w], 1)
+            out["wall_pairs"] = np.stack([o[g], w], 1)
             out["wall_fn"] = wfn[g, w].astype(float)
-            out["wall_delta_n"] = self._wall_gaps(x)[g, w]
+            out["wall_delta_n"] = self._wall_gaps(x, self.scene.r[o])[g, w]
             if self.cfg.friction:
                 out["wall_delta_t"] = e.wdt.to_numpy()[:n * W].reshape(n, W)[g, w].astype(float)
         return out
 
-    def _wall_gaps(self, x):
-        r = self.scene.r
+    def _wall_gaps(self, x, r):
         out = np.zeros((self.n, len(self.scene.walls)))
         for k, w in enumerate(self.scene.walls):
             shift = w.velocity * self.t
@@ -506,7 +539,7 @@ class Simulation:
         sps = self.steps_done / self.wall_s if self.wall_s > 0 else 0.0
         return dict(steps=self.steps_done, t=self.t, dt=self.dt, dt_crit=self.estimate.dt,
                     dt_crit_mode=self.estimate.mode, wall_s=self.wall_s, setup_s=self.setup_s,
-                    first_step_s=self._compile_s, steps_per_s=sps, particle_steps_per_s=sps * self.n,
+                    first_step_s=(self._compile_s or 0.0) + (self._step_compile_s or 0.0), steps_per_s=sps, particle_steps_per_s=sps * self.n,
                     n=self.n, kinetic_energy=en["kinetic"], potential_energy=en["potential"],
                     elastic_energy=en["elastic"], dissipated_energy=en["dissipated"], wall_work=en["wall_work"],
                     max_overlap_over_diameter=ov, contacts=int(len(ct["pairs"])),
@@ -537,6 +570,16 @@ class Simulation:
             self.close()
         except Exception:
             pass
+
+
+def _spatial_order(x, h):
+    """Grains sorted by cell row then column (cell side h): partners end up near in memory.
+    Small scenes keep their order (nothing to gain, and easier to read while debugging)."""
+    n = len(x)
+    if n < 512:
+        return np.arange(n)
+    c = np.floor((x - x.min(axis=0)) / h).astype(np.int64)
+    return np.lexsort((c[:, 0], c[:, 1]))
 
 
 def _np_fp(precision):

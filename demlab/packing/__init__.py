@@ -42,7 +42,7 @@ __all__ = ["pack", "Packing", "PACKERS", "Box", "ConvexPolygon", "hopper", "Dist
            "Uniform", "Discrete", "Table", "Lognormal", "as_distribution"]
 
 
-def pack(method: str, n=None, radius=0.5, box=None, seed: int = 0, fraction=None, saturate: bool = False,
+def pack(method: str, n=None, radius=None, box=None, seed: int = 0, fraction=None, saturate: bool = False,
          container=None, **options) -> Packing:
     """Build an initial state.
 

@@ -10,8 +10,10 @@ from ..errors import SceneError
 from .container import ConvexPolygon
 from .distributions import Distribution
 
-# Methods that reach a dense state, in the order to suggest them (compaction is DEM, issue 3).
-DENSE_METHODS = "deposit, front or voronoi (then DEM compaction)"
+def dense_methods_but(method: str) -> str:
+    """The methods that reach a dense state (then DEM compaction), without the one that failed."""
+    others = [m for m in ("deposit", "front", "voronoi") if m != method]
+    return f"{', '.join(others[:-1])} or {others[-1]} (then DEM compaction)"
 
 
 @dataclass
@@ -52,7 +54,7 @@ class Request:
             field_ = "fraction" if self.fraction is not None else "n"
             raise SceneError(
                 f"packing.{field_}: {method} cannot reach a packing fraction of {phi:.3f} "
-                f"({what}, about {reach:.3f} at most); fix: ask for less, or use {DENSE_METHODS}")
+                f"({what}, about {reach:.3f} at most); fix: ask for less, or use {dense_methods_but(method.split()[0])}")
 
 
 @dataclass

@@ -24,7 +24,7 @@ import numpy as np
 
 from ..errors import SceneError
 from ._grid import DynamicGrid
-from .core import DENSE_METHODS, Request
+from .core import Request, dense_methods_but
 
 VARIANTS = ("local", "global")
 EPS = 1e-9  # relative to the largest diameter: contact and direction tolerance
@@ -63,7 +63,7 @@ def pack_deposit(req: Request, variant: str = "local", max_misses: int = 50):
     if want is not None and len(r) < want:
         raise SceneError(
             f"packing.n: deposit fitted only {len(r)} of {want} grains before the pile reached the top of the "
-            f"container; fix: enlarge the box (make it taller), ask for fewer grains, or use {DENSE_METHODS}")
+            f"container; fix: enlarge the box (make it taller), ask for fewer grains, or use {dense_methods_but('deposit')}")
     return x, r, {"variant": variant}
 
 

@@ -25,7 +25,7 @@ import numpy as np
 
 from ..errors import SceneError
 from ._grid import CellGrid
-from .core import DENSE_METHODS, Request
+from .core import Request, dense_methods_but
 
 RSA_EQUAL = 0.547   # saturation of equal disks in 2D (Hinrichsen, Feder & Jossang 1986)
 RSA_POLY = 0.60     # polydisperse RSA saturates a little higher; a generous bound
@@ -61,7 +61,7 @@ def pack_random(req: Request, max_level: int = 16):
         phi = math.pi * float(np.sum(r ** 2)) / cont.area
         raise SceneError(
             f"packing.n: random sequential addition fitted only {len(r)} of {len(r) + len(state.todo)} grains "
-            f"(fraction {phi:.3f}) before no free space was left; fix: ask for fewer grains, or use {DENSE_METHODS}")
+            f"(fraction {phi:.3f}) before no free space was left; fix: ask for fewer grains, or use {dense_methods_but('random')}")
     stats["saturated"] = bool(req.saturate)
     return x, r, stats
 
@@ -189,7 +189,6 @@ def _voxel_rounds(req, state, todo, stats, max_level):
         stats["trials"] += m
         stats["rounds"] += 1
         if got:
-            x, r = state.arrays()
             vox = _prune(vox, s, state, req, state.todo if todo is not None else None, since=n_before)
         if got < 0.05 * m and len(vox):
             if level >= max_level:

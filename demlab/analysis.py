@@ -1,0 +1,93 @@
+"""Measurements on a state: packing fraction, coordination, contact forces, stress, fabric.
+
+All functions take plain numpy arrays (x: (n, 2), r: (n,), pairs: (m, 2), forces (m,) or (m, 2))
+so they work on a Simulation's output as well as on a file written by `demlab run`.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def packing_fraction(x, r, window) -> float:
+    """Area fraction of disks inside a rectangle window = (x0, y0, x1, y1), counting the exact
+    area of each disk that lies inside it (by sampling the disk on a fine polar grid)."""
+    x0, y0, x1, y1 = window
+    area = (x1 - x0) * (y1 - y0)
+    if area <= 0:
+        raise ValueError(f"window {window} has no area")
+    inside = (x[:, 0] - r >= x0) & (x[:, 0] + r <= x1) & (x[:, 1] - r >= y0) & (x[:, 1] + r <= y1)
+    total = float(np.sum(math.pi * r[inside] ** 2))
+    cut = np.flatnonzero(~inside & (x[:, 0] + r > x0) & (x[:, 0] - r < x1) & (x[:, 1] + r > y0) & (x[:, 1] - r < y1))
+    if len(cut):
+        # midpoint rule in polar coordinates, area weights rho d rho d phi
+        nr, nphi = 24, 64
+        rho = (np.arange(nr) + 0.5) / nr
+        phi = (np.arange(nphi) + 0.5) / nphi * 2 * math.pi
+        P, R = np.meshgrid(phi, rho)
+        for k in cut:
+            px = x[k, 0] + r[k] * R * np.cos(P)
+            py = x[k, 1] + r[k] * R * np.sin(P)
+            w = R * (r[k] ** 2) * (2 * math.pi / nphi) / nr
+            total += float(np.sum(w[(px >= x0) & (px <= x1) & (py >= y0) & (py <= y1)]))
+    return total / area
+
+
+def packing_fraction_in_box(scene) -> float | None:
+    """Packing fraction inside the scene's packing box (if it was made by a packer with a box)."""
+    box = (scene.packing or {}).get("box")
+    if box is None:
+        return None
+    return packing_fraction(scene.x, scene.r, box)
+
+
+def coordination(n: int, pairs, wall_pairs=None, exclude_rattlers: bool = False) -> float:
+    """Mean number of contacts per grain, z = 2 N_c / N (wall contacts count once for the grain).
+    With exclude_rattlers, grains with fewer than 2 contacts are left out (and their contacts)."""
+    deg = np.bincount(np.asarray(pairs, int).ravel(), minlength=n) if len(pairs) else np.zeros(n, int)
+    if wall_pairs is not None and len(wall_pairs):
+        deg = deg + np.bincount(np.asarray(wall_pairs)[:, 0], minlength=n)
+    if exclude_rattlers:
+        keep = deg >= 2
+        return float(deg[keep].mean()) if keep.any() else 0.0
+    return float(deg.mean())
+
+
+def contact_vectors(x, pairs):
+    """Branch vectors l = x_j - x_i (m, 2) and unit normals n = l / |l| of the listed pairs."""
+    l = x[pairs[:, 1]] - x[pairs[:, 0]]
+    return l, l / np.linalg.norm(l, axis=1, keepdims=True)
+
+
+def stress_tensor(x, pairs, fn, ft, area) -> np.ndarray:
+    """Love-Weber mean stress over an area: sigma = (1/A) sum_c f_c (x) l_c (2x2, compression > 0).
+
+    fn: normal force (repulsive > 0), ft: tangential force on the first grain along t (n rotated by
+    +90 degrees), both as returned by Simulation.contacts()."""
+    if len(pairs) == 0:
+        return np.zeros((2, 2))
+    l, n = contact_vectors(x, pairs)
+    t = np.stack([-n[:, 1], n[:, 0]], 1)
+    # force exerted by the first grain on the second: +fn n - ft t
+    f = fn[:, None] * n - ft[:, None] * t
+    return np.einsum("ci,cj->ij", f, l) / area
+
+
+def fabric_tensor(x, pairs) -> np.ndarray:
+    """Contact fabric F = <n (x) n> over contacts (trace 1; isotropic: identity / 2)."""
+    if len(pairs) == 0:
+        return np.zeros((2, 2))
+    _, n = contact_vectors(x, pairs)
+    return np.einsum("ci,cj->ij", n, n) / len(n)
+
+
+def force_distribution(fn, bins: int = 30):
+    """Normalised normal forces f / <f> and the complementary distribution P(f/<f> > x)."""
+    f = np.asarray(fn, float)
+    f = f[f > 0]
+    if len(f) == 0:
+        return np.zeros(0), np.zeros(0)
+    s = np.sort(f / f.mean())
+    ccdf = 1.0 - np.arange(len(s)) / len(s)
+    return s, ccdf

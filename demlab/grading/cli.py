@@ -1,0 +1,125 @@
+"""`demlab grade`: grade one lesson, all lessons, or a whole class.
+
+    demlab grade PATH [--json FILE] [--jobs N] [--stage NAME ...]
+    demlab grade --class SUBMISSIONS --lesson solutions/NN_topic --csv gradebook.csv [--jobs 2] [--json FILE]
+
+Exit code 0 only at full marks (for one lesson or all of them; for a class: every student).
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import json
+import os
+import sys
+import textwrap
+
+from ..errors import SceneError
+from ..io import atomic_write_json, atomic_write_text
+from . import runner
+
+FORMAT = "demlab-grade/1"
+
+
+def _fmt_pts(x: float) -> str:
+    return f"{x:g}"
+
+
+def table(lessons) -> str:
+    """A plain-text table: lesson, stage, points/max, status, message (wrapped)."""
+    rows = []
+    for lr in lessons:
+        for s in lr.stages:
+            rows.append((lr.lesson, s.name, f"{_fmt_pts(s.points)}/{_fmt_pts(s.max_points)}",
+                         "PASS" if s.ok else s.status.upper(), s.message))
+    w = [max([len(h)] + [len(r[k]) for r in rows]) for k, h in enumerate(("lesson", "stage", "points", "result"))]
+    head = f"{'lesson':{w[0]}}  {'stage':{w[1]}}  {'points':>{w[2]}}  {'result':{w[3]}}  message"
+    out = [head, "-" * len(head)]
+    indent = sum(w) + 8
+    for r in rows:
+        msg = textwrap.wrap(r[4], width=max(40, 110 - indent)) or [""]
+        out.append(f"{r[0]:{w[0]}}  {r[1]:{w[1]}}  {r[2]:>{w[2]}}  {r[3]:{w[3]}}  {msg[0]}")
+        out += [" " * indent + m for m in msg[1:]]
+    total = sum(lr.points for lr in lessons)
+    mx = sum(lr.max_points for lr in lessons)
+    out.append("-" * len(head))
+    for lr in lessons:
+        if len(lessons) > 1:
+            out.append(f"{lr.lesson}: {_fmt_pts(lr.points)}/{_fmt_pts(lr.max_points)}")
+    out.append(f"total: {_fmt_pts(total)}/{_fmt_pts(mx)}" + ("  (full marks)" if total == mx else ""))
+    return "\n".join(out)
+
+
+def as_json(lessons) -> dict:
+    return dict(format=FORMAT, points=sum(lr.points for lr in lessons),
+                max_points=sum(lr.max_points for lr in lessons),
+                lessons=[lr.as_dict() for lr in lessons])
+
+
+def gradebook_csv(infos, results) -> str:
+    """One row per student: total, max, one column per stage, and the messages of failed stages."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    mx = sum(i.points for i in infos)
+    w.writerow(["student", "points", "max_points"] + [f"{i.name} ({_fmt_pts(i.points)})" for i in infos]
+               + ["comments"])
+    for student, lr in results.items():
+        if lr is None:
+            w.writerow([student, 0, _fmt_pts(mx)] + [0] * len(infos) +
+                       ["no exercises.py found in the submission"])
+            continue
+        by_name = {s.name: s for s in lr.stages}
+        comments = "; ".join(f"{s.name}: {s.message}" for s in lr.stages if not s.ok)
+        w.writerow([student, _fmt_pts(lr.points), _fmt_pts(mx)] +
+                   [_fmt_pts(by_name[i.name].points) for i in infos] + [comments])
+    return buf.getvalue()
+
+
+def grade_main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="demlab grade", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("path", nargs="?", help="a lesson folder (with checks.py) or a folder of lesson folders")
+    ap.add_argument("--json", metavar="FILE", help="write the results as JSON (for a course platform)")
+    ap.add_argument("--jobs", type=int, default=1, help="stages run at the same time (processes)")
+    ap.add_argument("--stage", action="append", help="grade only this stage (repeatable)")
+    ap.add_argument("--exercises", metavar="FILE", help="grade this exercises.py instead of the lesson's own")
+    ap.add_argument("--class", dest="klass", metavar="SUBMISSIONS",
+                    help="a folder of submissions, one folder per student")
+    ap.add_argument("--lesson", help="with --class: the lesson whose checks grade the submissions")
+    ap.add_argument("--csv", metavar="FILE", help="with --class: the gradebook to write")
+    args = ap.parse_args(argv)
+    if args.jobs < 1:
+        raise SceneError(f"grade: --jobs = {args.jobs}; fix: 1 or more")
+    if args.klass:
+        return _grade_class(args)
+    if not args.path:
+        ap.error("give PATH (a lesson folder or a folder of lessons), or --class SUBMISSIONS --lesson L --csv F")
+    lessons = runner.grade_lessons(args.path, jobs=args.jobs, exercises=args.exercises, only_stages=args.stage)
+    print(table(lessons))
+    if args.json:
+        atomic_write_json(args.json, as_json(lessons))
+    full = all(lr.points == lr.max_points for lr in lessons)
+    return 0 if full else 1
+
+
+def _grade_class(args) -> int:
+    if not args.lesson or not args.csv:
+        raise SceneError("grade --class needs --lesson solutions/NN_topic and --csv gradebook.csv")
+
+    def progress(key, res):
+        student, stage = key
+        print(f"  {student:20s} {stage:32s} {_fmt_pts(res.points)}/{_fmt_pts(res.max_points)} "
+              f"{'PASS' if res.ok else res.status.upper()}", file=sys.stderr, flush=True)
+
+    infos, results = runner.grade_class(args.klass, args.lesson, jobs=args.jobs, on_done=progress)
+    atomic_write_text(args.csv, gradebook_csv(infos, results))
+    mx = sum(i.points for i in infos)
+    for student, lr in results.items():
+        pts = lr.points if lr is not None else 0
+        print(f"{student}: {_fmt_pts(pts)}/{_fmt_pts(mx)}" + ("" if lr is not None else "  (no exercises.py)"))
+    print(f"gradebook written to {args.csv} ({len(results)} submissions)")
+    if args.json:
+        atomic_write_json(args.json, dict(format=FORMAT, lesson=os.path.basename(os.path.abspath(args.lesson)),
+                                          students={s: (lr.as_dict() if lr else None) for s, lr in results.items()}))
+    return 0 if results and all(lr is not None and lr.points == mx for lr in results.values()) else 1

@@ -1,0 +1,102 @@
+"""`demlab run scene.toml --out DIR [--png] [--gif]`: the scene-file contract (see README).
+
+Writes DIR/final.npz (t, x, v, omega, r, m; one row per grain in input order), DIR/trajectory.npz
+(the same with a leading frame axis, every output_every steps) and DIR/summary.json; with --png and
+--gif the last frame and an animation. `steps = 0` writes the initial state (a packer's result) as
+final.npz and stops.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+import numpy as np
+
+from .io import atomic_savez, atomic_write_json
+from .scene import Scene
+
+
+def run_scene(scene: Scene, out: str, png: bool = False, gif: bool = False, checkpoint_every: int | None = None,
+              resume: str | None = None, progress: bool = True) -> dict:
+    """Run a scene and write the contract's files into `out`; returns the summary."""
+    from .simulation import Simulation
+    os.makedirs(out, exist_ok=True)
+    t0 = time.perf_counter()
+    if scene.run.steps == 0:
+        return _write_initial(scene, out, png)
+    sim = Simulation.from_checkpoint(resume) if resume else Simulation(scene)
+    try:
+        frames = {k: [] for k in ("t", "x", "v", "omega")}
+
+        def keep(s):
+            st = s.state()
+            for k in frames:
+                frames[k].append(st[k])
+            if checkpoint_every and s.steps_done % checkpoint_every == 0:
+                s.save_checkpoint(os.path.join(out, "checkpoint.npz"))
+
+        keep(sim)
+        total = scene.run.steps if scene.run.steps is not None else int(round(scene.run.duration / sim.dt))
+        every = scene.run.output_every
+        if checkpoint_every:
+            every = int(np.gcd(every, checkpoint_every))
+        sim.run(steps=total - sim.steps_done, callback=keep, every=every, progress=progress)
+        if sim.steps_done % every:
+            keep(sim)
+        final = sim.state()
+        atomic_savez(os.path.join(out, "final.npz"), **final)
+        traj = {k: np.asarray(v) for k, v in frames.items()}
+        atomic_savez(os.path.join(out, "trajectory.npz"), r=final["r"], m=final["m"], **traj)
+        summary = sim.summary()
+        summary["total_wall_s"] = time.perf_counter() - t0
+        summary["scene"] = scene.name
+        atomic_write_json(os.path.join(out, "summary.json"), summary)
+        if png or gif:
+            from . import render
+            walls = scene.walls
+            if png:
+                render.render_frame(os.path.join(out, "final.png"), final["x"], final["r"], walls=walls,
+                                    v=final["v"], omega=final["omega"], t=final["t"])
+            if gif:
+                render.render_trajectory_gif(os.path.join(out, "trajectory.gif"), traj["x"], final["r"], v=traj["v"],
+                                             omega=traj["omega"], t=traj["t"], walls=walls, progress=progress)
+        return summary
+    finally:
+        sim.close()
+
+
+def _write_initial(scene: Scene, out: str, png: bool) -> dict:
+    z = np.zeros_like(scene.x)
+    final = dict(t=0.0, x=scene.x, v=scene.v if scene.v is not None else z, omega=scene.omega, r=scene.r, m=scene.m)
+    atomic_savez(os.path.join(out, "final.npz"), **final)
+    from .analysis import packing_fraction_in_box
+    summary = dict(steps=0, n=scene.n, scene=scene.name, packing=scene.packing,
+                   packing_fraction=packing_fraction_in_box(scene) if scene.packing else None)
+    atomic_write_json(os.path.join(out, "summary.json"), summary)
+    if png:
+        from . import render
+        render.render_frame(os.path.join(out, "final.png"), scene.x, scene.r, walls=scene.walls, color_by="size")
+    return summary
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="demlab run", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("scene", help="a scene file (TOML)")
+    ap.add_argument("--out", default="out", help="output folder (default: out)")
+    ap.add_argument("--png", action="store_true", help="draw the last frame")
+    ap.add_argument("--gif", action="store_true", help="draw an animation of the frames kept")
+    ap.add_argument("--checkpoint-every", type=int, help="write DIR/checkpoint.npz every K steps (atomically)")
+    ap.add_argument("--resume", help="resume from a checkpoint written by --checkpoint-every")
+    ap.add_argument("--quiet", action="store_true", help="no progress bar")
+    a = ap.parse_args(argv)
+    scene = Scene.from_toml(a.scene)
+    s = run_scene(scene, a.out, png=a.png, gif=a.gif, checkpoint_every=a.checkpoint_every, resume=a.resume,
+                  progress=not a.quiet)
+    if s.get("steps"):
+        print(f"{s['n']} grains, {s['steps']} steps of dt={s['dt']:.3g} (critical {s['dt_crit']:.3g}) in "
+              f"{s['wall_s']:.2f} s: {s['particle_steps_per_s']:.3g} particle-steps/s; physics {s['physics']}; "
+              f"files in {a.out}/")
+    else:
+        print(f"{s['n']} grains written (steps = 0) to {a.out}/final.npz")
+    return 0
