@@ -44,7 +44,8 @@ def settled_scene(tiles: int = 1, steps: int = 1000, broadphase: str = "grid", p
     walls = [Wall.line((0.0, 0.0), (1.0, 0.0)), Wall.line((W_TILE * tiles, 0.0), (-1.0, 0.0)),
              Wall.line((0.0, 0.0), (0.0, 1.0))]
     run = Run(gravity=(0.0, -10.0), dt=2.0e-4, steps=steps, broadphase=broadphase, skin=0.3,
-              neighbor_every=1000000, output_every=steps, precision=precision)
+              neighbor_every=1000000, output_every=steps, precision=precision,
+              track_energy=False)    # LAMMPS keeps no dissipation account either
     return Scene(x=x, r=r, contact=contact, walls=walls, run=run, name=f"settled_{tiles}x")
 
 

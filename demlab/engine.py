@@ -73,7 +73,7 @@ class Config:
 @ti.data_oriented
 class Engine:
     # int status slots (st) and float slots (sf)
-    N, NW, NV, STEP, LAST, STAGE, HALT, G1, G2, NPAIRS, NEED, NBUILD, OVF, NFAULT, FORCE = range(15)
+    N, NW, NV, STEP, LAST, STAGE, HALT, G1, G2, NPAIRS, NEED, NBUILD, OVF, NFAULT, FORCE, MOVED = range(16)
     DT, MAXD2, HVAL, T0 = range(4)
     # parameter slots (prm)
     KN, CN, KT, CT, MU, MUR, KR, GX, GY, SKIN, TUNNELF, OVERLAPF, H = range(13)
@@ -201,15 +201,18 @@ class Engine:
 
     @ti.func
     def drift(self):
-        dt = self.sf[Engine.DT]
+        dt = ti.cast(self.sf[Engine.DT], self.fp)
+        half_skin = 0.5 * self.prm[Engine.SKIN]
         for i in range(self.st[Engine.N]):
             if self.go() and self.st[Engine.STAGE] == 0:
                 self.integ.drift(self, i, dt)
                 d = self.x[i] - self.x_ref[i]
-                ti.atomic_max(self.sf[Engine.MAXD2], ti.cast(d.dot(d), ti.f64))
-                step_len = self.dx[i].norm()
-                if step_len > self.prm[Engine.TUNNELF] * self.r[i]:
-                    self.fault(TUNNEL, i, -1, step_len / self.r[i])
+                if d.dot(d) > half_skin * half_skin:
+                    self.st[Engine.MOVED] = 1        # a plain store, and only when it happens
+                step2 = self.dx[i].dot(self.dx[i])
+                lim = self.prm[Engine.TUNNELF] * self.r[i]
+                if step2 > lim * lim:
+                    self.fault(TUNNEL, i, -1, ti.sqrt(step2) / self.r[i])
                 if not (ti.abs(self.x[i][0]) < 1e300 and ti.abs(self.x[i][1]) < 1e300):
                     self.fault(NAN, i, -1, 0.0)
 
@@ -217,10 +220,9 @@ class Engine:
     def decide_rebuild(self, inline_rebuild: ti.template()):
         if self.go():
             self.st[Engine.STAGE] = 1
-            half_skin = 0.5 * self.prm[Engine.SKIN]
             k = self.st[Engine.STEP] + 1
             need = 0
-            if k - self.st[Engine.LAST] >= self.st[Engine.NV] or self.sf[Engine.MAXD2] > half_skin * half_skin \
+            if k - self.st[Engine.LAST] >= self.st[Engine.NV] or self.st[Engine.MOVED] == 1 \
                     or self.st[Engine.FORCE] == 1:
                 need = 1
             self.st[Engine.NEED] = need
@@ -238,6 +240,14 @@ class Engine:
         if self.go():
             self.st[Engine.STAGE] = 0
             self.st[Engine.STEP] += 1
+        if ti.static(self.cfg.walls):
+            # walls move with their velocity (which the host may change between steps: a servo)
+            for w in range(self.st[Engine.NW]):
+                if self.go():
+                    dt = ti.cast(self.sf[Engine.DT], self.fp)
+                    self.wall_p[w] += self.wall_v[w] * dt
+                    if self.wall_kind[w] == 1:
+                        self.wall_q[w] += self.wall_v[w] * dt
 
     @ti.func
     def m_eff(self, i, j):
@@ -251,7 +261,7 @@ class Engine:
         velocity; dth: relative rotation increment; ht, hr: tangential and rolling history.
         Returns (F_n, F_t, M_r, new ht, new hr, dissipated energy of this step)."""
         p = ti.static(self.prm)
-        dt = self.sf[Engine.DT]
+        dt = ti.cast(self.sf[Engine.DT], self.fp)
         du_e, dth_e = du, dth
         if ti.static(not incr):      # the initial force evaluation integrates no displacement
             du_e, dth_e = 0.0, 0.0
@@ -328,20 +338,18 @@ class Engine:
         """Force and torque of wall w on grain i (the same law, m* = m_i, r_eff = r_i)."""
         f = ti.Vector([0.0, 0.0])
         tq, diss, work = 0.0, 0.0, 0.0
-        dt = self.sf[Engine.DT]
-        tnow = self.sf[Engine.T0] + self.st[Engine.STEP] * dt
+        dt = ti.cast(self.sf[Engine.DT], self.fp)
         vw = self.wall_v[w]
         ri = self.r[i]
         # n points from the grain's centre towards the wall
         n = ti.Vector([0.0, 0.0])
         dn = 1.0
         if self.wall_kind[w] == 0:
-            p = self.wall_p[w] + vw * tnow
-            s = (self.x[i] - p).dot(self.wall_q[w])
+            s = (self.x[i] - self.wall_p[w]).dot(self.wall_q[w])
             dn = s - ri
             n = -self.wall_q[w]
         else:
-            a = self.wall_p[w] + vw * tnow
+            a = self.wall_p[w]
             ab = self.wall_q[w] - self.wall_p[w]
             u = ti.min(ti.max((self.x[i] - a).dot(ab) / ab.dot(ab), 0.0), 1.0)
             d = a + u * ab - self.x[i]
@@ -372,7 +380,7 @@ class Engine:
                 self.wdr[k] = hr
             if -dn > self.prm[Engine.OVERLAPF] * ri:
                 self.fault(OVERLAP, i, -1 - w, -dn / ri)
-        else:
+        elif self.wfn[k] != 0.0:      # the contact just opened: reset its springs (once)
             self.wfn[k] = 0.0
             if ti.static(self.cfg.friction):
                 self.wdt[k] = 0.0
@@ -383,7 +391,7 @@ class Engine:
     @ti.func
     def gather(self, kick: ti.template()):
         """F_i = m_i g + sum of its pairs + walls, in list order; then the integrator's kick."""
-        dt = self.sf[Engine.DT]
+        dt = ti.cast(self.sf[Engine.DT], self.fp)
         for i in range(self.st[Engine.N]):
             if self.go():
                 f = ti.Vector([0.0, 0.0])
@@ -468,7 +476,7 @@ class Engine:
     @ti.kernel
     def prime(self, start_factor: ti.f64):
         """Forces at the initial state, then v <- v0 + start_factor a0 dt (the half-step start)."""
-        dt = self.sf[Engine.DT]
+        dt = ti.cast(self.sf[Engine.DT], self.fp)
         for i in range(self.st[Engine.N]):
             self.v_est[i] = self.v[i]
             self.om_est[i] = self.om[i]

@@ -106,7 +106,7 @@ def finish(e: ti.template()):
             e.x_ref[i] = e.x[i]
     if e.go_build():
         e.st[e.NPAIRS] = total
-        e.sf[e.MAXD2] = 0.0
+        e.st[e.MOVED] = 0
         e.st[e.LAST] = e.st[e.STEP] + e.st[e.STAGE]   # the step whose forces this list serves
         e.st[e.NBUILD] += 1
         e.st[e.NEED] = 0

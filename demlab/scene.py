@@ -76,6 +76,7 @@ class Run:
     precision: str = "f64"
     integrator: str = "leapfrog"
     overlap_tolerance: float = 0.05
+    track_energy: bool = True
 
 
 PARTICLE_KEYS = {"x", "r", "v", "omega", "density", "file", "fixed"}

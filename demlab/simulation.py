@@ -50,12 +50,12 @@ class Simulation:
     """
 
     def __init__(self, scene: Scene, *, law: ContactLaw | None = None, integrator=None, broadphase=None,
-                 dt: float | None = None, mode: str = "auto", energy: bool = True, pair_capacity: int | None = None,
+                 dt: float | None = None, mode: str = "auto", energy: bool | None = None, pair_capacity: int | None = None,
                  tunnel_fraction: float = 0.5, overlap_limit: float = 0.5, energy_tolerance: float = 0.05,
                  _prime: bool = True):
         t_start = time.perf_counter()
         self.scene = scene
-        runtime.init(scene.run.arch)
+        runtime.init(scene.run.arch, precision=scene.run.precision)
         c = scene.contact
         if law is None:
             law = ContactLaw.from_names("hooke", "linear_history" if c.friction else None,
@@ -70,6 +70,7 @@ class Simulation:
         self.integrator = integrators.get(integrator or scene.run.integrator)
         self.broadphase = bp_mod.get(broadphase or scene.run.broadphase)
         gravity = np.asarray(scene.run.gravity, float)
+        energy = scene.run.track_energy if energy is None else energy
         self.cfg = eng_mod.Config(law=law, damping=dn_mode, tdamping=dt_mode, integrator=self.integrator,
                                   broadphase=self.broadphase, walls=bool(scene.walls),
                                   gravity=bool(np.any(gravity != 0)), precision=scene.run.precision, energy=energy)
@@ -359,6 +360,8 @@ class Simulation:
         if self.cfg.walls:
             for name in ("wfn",) + (("wdt",) if self.cfg.friction else ()) + (("wdr",) if self.cfg.rolling else ()):
                 out[name] = getattr(e, name).to_numpy()[:n * e.W]
+            for name in ("wall_p", "wall_q", "wall_v"):
+                out[name] = getattr(e, name).to_numpy()
         if self.cfg.energy:
             out["e_diss"], out["e_wall"] = e.e_diss.to_numpy()[:n], e.e_wall.to_numpy()[:n]
         out["steps_done"], out["t0"] = self.steps_done, self.t0
@@ -389,6 +392,8 @@ class Simulation:
             for name in ("wfn", "wdt", "wdr"):
                 if name in s:
                     put(getattr(e, name), s[name].astype(fp), e.N_cap * e.W)
+            for name in ("wall_p", "wall_q", "wall_v"):
+                getattr(e, name).from_numpy(s[name].astype(fp))
         if self.cfg.energy:
             put(e.e_diss, s["e_diss"], e.N_cap)
             put(e.e_wall, s["e_wall"], e.N_cap)
@@ -468,15 +473,76 @@ class Simulation:
 
     def _wall_gaps(self, x, r):
         out = np.zeros((self.n, len(self.scene.walls)))
-        for k, w in enumerate(self.scene.walls):
-            shift = w.velocity * self.t
+        for k, w in enumerate(self.walls_now()):
             if w.kind == "line":
-                out[:, k] = (x - (w.point + shift)) @ w.normal - r
+                out[:, k] = (x - w.point) @ w.normal - r
             else:
-                a, ab = w.a + shift, w.b - w.a
+                a, ab = w.a, w.b - w.a
                 u = np.clip(((x - a) @ ab) / (ab @ ab), 0, 1)
                 out[:, k] = np.linalg.norm(a + u[:, None] * ab - x, axis=1) - r
         return out
+
+    def walls_now(self) -> list:
+        """The walls where they are now (moving walls have moved), as Wall objects."""
+        from .walls import Wall
+        if not self.cfg.walls:
+            return []
+        p, q, v = (getattr(self.eng, k).to_numpy().astype(float) for k in ("wall_p", "wall_q", "wall_v"))
+        return [Wall.line(p[k], q[k], v[k]) if w.kind == "line" else Wall.segment(p[k], q[k], v[k])
+                for k, w in enumerate(self.scene.walls)]
+
+    def set_wall_velocity(self, w: int, velocity) -> None:
+        """Change wall w's velocity from the next step on (e.g. a servo-controlled wall)."""
+        if not (0 <= w < len(self.scene.walls)):
+            raise SceneError(f"wall index {w} out of range (the scene has {len(self.scene.walls)} walls)")
+        v = np.asarray(velocity, float)
+        if v.shape != (2,) or not np.all(np.isfinite(v)):
+            raise SceneError(f"wall {w}: velocity {velocity!r} must be two finite numbers")
+        self.eng.wall_v[w] = v.tolist()
+
+    def wall_forces(self) -> np.ndarray:
+        """Total force (W, 2) the grains exert on each wall now (e.g. to measure a pressure)."""
+        ct = self.contacts()
+        out = np.zeros((len(self.scene.walls), 2))
+        if not self.cfg.walls or not len(ct["wall_pairs"]):
+            return out
+        x = self.state()["x"]
+        walls = self.walls_now()
+        for (g, w), fn in zip(ct["wall_pairs"], ct["wall_fn"]):
+            wall = walls[w]
+            if wall.kind == "line":
+                nvec = -wall.normal
+            else:
+                ab = wall.b - wall.a
+                u = np.clip(((x[g] - wall.a) @ ab) / (ab @ ab), 0, 1)
+                d = wall.a + u * ab - x[g]
+                nvec = d / np.linalg.norm(d)
+            out[w] += fn * nvec
+        return out
+
+    def set_radii(self, r) -> None:
+        """Change the radii (input order; masses follow the density), e.g. to compact by growing
+        grains. The neighbour list is rebuilt at the next step."""
+        r = np.asarray(r, float)
+        if r.shape != (self.n,) or not np.all(np.isfinite(r)) or np.any(r <= 0):
+            bad = int(np.flatnonzero(~(np.isfinite(r) & (r > 0)))[0]) if r.shape == (self.n,) else -1
+            raise SceneError(f"set_radii: radii must be {self.n} positive numbers (grain {bad} is not)")
+        import dataclasses
+        self.scene = dataclasses.replace(self.scene, x=self.state()["x"], r=r, v=self.state()["v"],
+                                         run=dataclasses.replace(self.scene.run, overlap_tolerance=1e9))
+        e, o = self.eng, self.order
+        fp = _np_fp(self.cfg.precision)
+        N = e.N_cap
+        m, inertia = self.scene.m[o], self.scene.inertia[o]
+        fixed = self.scene.fixed[o]
+        for f, a in ((e.r, r[o]), (e.m, m), (e.inv_m, np.where(fixed, 0.0, 1.0 / m)),
+                     (e.inv_I, np.where(fixed, 0.0, 1.0 / inertia))):
+            full = np.zeros(N)
+            full[:self.n] = a
+            f.from_numpy(full.astype(fp))
+        e.prm[Engine.H] = 2.0 * float(r.max()) + self.skin
+        e.st[Engine.FORCE] = 1
+        self.e0 = None        # growing grains inject energy: the balance check no longer applies
 
     def energies(self) -> dict:
         """kinetic, potential (gravity), elastic (springs), dissipated, wall_work, total = the sum

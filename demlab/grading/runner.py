@@ -18,8 +18,9 @@ from dataclasses import asdict, dataclass, field
 
 from ..errors import SceneError
 
-# allowance on top of a stage's time_limit for starting Python and importing numpy/Taichi
-STARTUP_S = 10.0
+# limit on starting Python and importing the lesson's checks (numpy, Taichi); a stage's own
+# time_limit counts from then on (it includes importing the student's exercises.py)
+STARTUP_S = 60.0
 
 
 @dataclass
@@ -109,9 +110,8 @@ def _env(threads: int) -> dict:
 
 
 def run_stage(checks_path, exercises_path, stage: StageInfo, threads: int = 1) -> StageResult:
-    """One stage in a fresh interpreter; killed (with its children) past time_limit + start-up."""
+    """One stage in a fresh interpreter; killed (with its children) past its time limit."""
     t0 = time.perf_counter()
-    limit = stage.time_limit + STARTUP_S
     with tempfile.TemporaryDirectory(prefix="demlab-grade-") as tmp:
         out = os.path.join(tmp, "result.json")
         log = os.path.join(tmp, "log.txt")
@@ -121,10 +121,8 @@ def run_stage(checks_path, exercises_path, stage: StageInfo, threads: int = 1) -
                  os.path.abspath(exercises_path), stage.name, out],
                 stdout=logf, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, env=_env(threads),
                 cwd=os.path.dirname(os.path.abspath(exercises_path)), start_new_session=True)
-            try:
-                rc = proc.wait(timeout=limit)
-            except subprocess.TimeoutExpired:
-                _kill(proc)
+            rc = _wait(proc, out + ".ready", stage.time_limit)
+            if rc is None:
                 return StageResult(stage.name, 0.0, stage.points, "timeout",
                                    f"ran past its time limit of {stage.time_limit:g} s and was stopped: an "
                                    f"endless loop, or far too many steps (a time step much too small?)",
@@ -142,6 +140,24 @@ def run_stage(checks_path, exercises_path, stage: StageInfo, threads: int = 1) -
         how = f"signal {-rc}" if rc < 0 else f"exit code {rc}"
         return StageResult(stage.name, 0.0, stage.points, "crash",
                            f"the Python process running this stage died ({how}) before reporting: {tail}", seconds)
+
+
+def _wait(proc, ready_path, time_limit):
+    """Exit code of proc, or None after killing it: STARTUP_S to get ready, then time_limit."""
+    deadline = time.monotonic() + STARTUP_S
+    started = False
+    while True:
+        try:
+            return proc.wait(timeout=0.05)
+        except subprocess.TimeoutExpired:
+            pass
+        now = time.monotonic()
+        if not started and os.path.exists(ready_path):
+            started = True
+            deadline = now + time_limit
+        if now > deadline:
+            _kill(proc)
+            return None
 
 
 def _kill(proc):

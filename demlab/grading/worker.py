@@ -71,7 +71,7 @@ def explain(exc: BaseException, exercises_path: str) -> tuple[str, str]:
     return "error", f"{type(exc).__name__}: {first_line}{_where(exc, exercises_path)}"
 
 
-def run_stage(checks_path: str, exercises_path: str, stage_name: str) -> dict:
+def run_stage(checks_path: str, exercises_path: str, stage_name: str, ready_path: str | None = None) -> dict:
     t0 = time.perf_counter()
     out = {"stage": stage_name}
     ex_folder = os.path.dirname(os.path.abspath(exercises_path))
@@ -85,6 +85,10 @@ def run_stage(checks_path: str, exercises_path: str, stage_name: str) -> dict:
     if stage_name not in stages:
         return dict(out, status="error", ok=False, message=f"no stage named {stage_name!r} in {checks_path}")
     stage = stages[stage_name]
+    if ready_path:
+        # the parent's clock for this stage's time limit starts here (start-up is not the student's)
+        open(ready_path, "w").close()
+        t0 = time.perf_counter()
     try:
         ex = load_module("exercises", exercises_path)
     except Exception as exc:
@@ -106,6 +110,8 @@ def run_stage(checks_path: str, exercises_path: str, stage_name: str) -> dict:
     except BaseException as exc:   # noqa: BLE001 - SystemExit from student code is a failure too
         if isinstance(exc, KeyboardInterrupt):
             raise
+        if os.environ.get("DEMLAB_GRADE_DEBUG") == "1":   # instructors: the full traceback on stderr
+            traceback.print_exc()
         status, msg = explain(exc, exercises_path)
         ok = False
     return dict(out, status=status, ok=bool(ok), message=msg, seconds=time.perf_counter() - t0)
@@ -118,16 +124,15 @@ def main(argv=None) -> int:
         return 2
     checks_path, exercises_path, stage, out_path = argv
     os.environ.setdefault("DEMLAB_PROGRESS", "0")
-    result = run_stage(checks_path, exercises_path, stage)
+    result = run_stage(checks_path, exercises_path, stage, out_path + ".ready")
     tmp = out_path + ".part"
     with open(tmp, "w") as f:
         json.dump(result, f)
     os.replace(tmp, out_path)
-    sys.stdout.flush()
-    sys.stderr.flush()
-    # skip interpreter teardown: Taichi's runtime can take seconds to shut down, and nothing is left to do
-    os._exit(0)
+    # a normal exit: Taichi writes its offline cache of compiled kernels at exit, which the next
+    # stage (same student code) reuses
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())
