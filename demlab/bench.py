@@ -49,13 +49,14 @@ def settled_scene(tiles: int = 1, steps: int = 1000, broadphase: str = "grid", p
     return Scene(x=x, r=r, contact=contact, walls=walls, run=run, name=f"settled_{tiles}x")
 
 
-def time_demlab(tiles=1, steps=1000, broadphase="grid", precision="f64", mode="auto", friction=True, n_limit=None):
+def time_demlab(tiles=1, steps=1000, broadphase="grid", precision="f64", mode="auto", friction=True, n_limit=None,
+                energy=False):
     """Run the settled scene; returns a dict of figures (wall time excludes set-up and compile)."""
     from .simulation import Simulation
     from . import runtime
     scene = settled_scene(tiles, steps, broadphase, precision, friction, n_limit)
     t0 = time.perf_counter()
-    sim = Simulation(scene, mode=mode)
+    sim = Simulation(scene, mode=mode, energy=energy)
     setup = time.perf_counter() - t0
     sim.step(min(20, steps))           # compile the step kernel, warm caches
     first = time.perf_counter() - t0

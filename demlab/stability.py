@@ -1,8 +1,14 @@
 """Critical time step estimates for the leapfrog scheme, mode by mode.
 
-A single oscillator x'' = -omega^2 x - 2 zeta omega x' integrated by leapfrog is stable for
+One oscillator x'' = -omega^2 x - 2 zeta omega x', integrated by the lecture's leapfrog, is stable for
 
-    dt < (2 / omega) (sqrt(1 + zeta^2) - zeta)          (2 / omega when undamped)
+    dt < (2 / omega) (sqrt(1 + 4 zeta^2) - 2 zeta)        (2 / omega when undamped)
+
+This is the textbook limit (2 / omega)(sqrt(1 + zeta^2) - zeta) with zeta doubled: the lecture's
+scheme evaluates the dashpot with v_k ~ v_{k-1/2} + a_{k-1} dt / 2, built from the previous step's
+acceleration, and that lag halves the damped limit when zeta is large (a factor 0.82 at e = 0.5).
+The formula is the exact spectral-radius-one step of the scheme's 3 x 3 amplification matrix
+(see docs/stability.md); `textbook_limit` keeps the other one for comparison.
 
 The scene's fastest modes:
 - normal, grain-grain:   omega^2 = k_n / m*, m* = m_i m_j / (m_i + m_j)
@@ -10,9 +16,14 @@ The scene's fastest modes:
 - tangential:            omega^2 = k_t (1/m_i + r_i^2/I_i + 1/m_j + r_j^2/I_j) = 3 k_t / m*
                          (a disk that can roll: 1/m + r^2/I = 3/m)
 - rolling:               omega^2 = k_r (1/I_i + 1/I_j)
-- many contacts:         omega_max^2 <= max_i sum_c k_c (1/m_i + 1/sqrt(m_i m_j)) (Gershgorin's
-                         bound on grain i's row, from the contacts present at the time)
-The estimate is the smallest limit over these, with the damping ratio each mode has.
+- contacts:              omega_max^2 <= max_i sum_c k_c (1/m_i + 1/sqrt(m_i m_j)) (Gershgorin's bound
+                         on grain i's row), over the grain-grain *and grain-wall* contacts present at
+                         the start (a grain squeezed between two walls, or the bottom grain of a stack,
+                         is faster than any single contact); its damping is bounded the same way, from
+                         the dashpots' row sums, so the stiff collective mode gets its larger zeta
+- travel:                dt < tunnel_fraction r_i / |v_i|, the engine's tunnelling guard: a grain
+                         that moves more than that in one step is stopped with a FaultError
+The estimate is the smallest limit over these.
 """
 from __future__ import annotations
 
@@ -23,9 +34,19 @@ import numpy as np
 
 from .contact import damping as dmp
 
+TUNNEL_FRACTION = 0.5   # Simulation's default tunnel_fraction (largest step length / radius)
+
 
 def leapfrog_limit(omega: float, zeta: float = 0.0) -> float:
-    """Largest stable leapfrog step for one damped oscillator (angular frequency omega, ratio zeta)."""
+    """Largest stable step of the lecture's leapfrog for one damped oscillator (omega, ratio zeta)."""
+    if omega <= 0:
+        return math.inf
+    z2 = 2.0 * zeta
+    return (2.0 / omega) * (math.sqrt(1.0 + z2 * z2) - z2)
+
+
+def textbook_limit(omega: float, zeta: float = 0.0) -> float:
+    """(2 / omega)(sqrt(1 + zeta^2) - zeta): the limit when the dashpot sees the half-step velocity."""
     if omega <= 0:
         return math.inf
     return (2.0 / omega) * (math.sqrt(1.0 + zeta * zeta) - zeta)
@@ -77,10 +98,64 @@ def _mode(modes, name, k, m_eff, inv_mass_factor, dmode, coef, zeta_override=Non
         modes[name] = (dt, omega, zeta)
 
 
-def critical_dt(scene, pairs=None) -> Estimate:
+def wall_gaps(x, r, walls) -> np.ndarray:
+    """(n, w) signed gaps delta_n between grains (x, r) and walls at t = 0 (< 0: in contact)."""
+    out = np.zeros((len(r), len(walls)))
+    for k, w in enumerate(walls):
+        if w.kind == "line":
+            out[:, k] = (x - w.point) @ w.normal - r
+        else:
+            ab = w.b - w.a
+            u = np.clip(((x - w.a) @ ab) / (ab @ ab), 0.0, 1.0)
+            out[:, k] = np.linalg.norm(w.a + u[:, None] * ab - x, axis=1) - r
+    return out
+
+
+def _contacts_mode(scene, pairs, modes, dn_mode, dn_coef, zeta_n):
+    """Gershgorin row sums over the contacts present: stiffness and dashpot, grain by grain."""
+    c, m = scene.contact, scene.m
+    n = scene.n
+    inv = np.where(scene.fixed, 0.0, 1.0 / m)
+    # one stiffness per contact: the stiffer of the normal and the (3x) tangential mode
+    k = max(c.kn, 3.0 * c.kt if c.friction else 0.0)
+    k_row = np.zeros(n)
+    g_row = np.zeros(n)
+
+    def gamma(m_eff):
+        if dn_mode == dmp.RESTITUTION:
+            return 2.0 * zeta_n * np.sqrt(m_eff * c.kn)
+        return np.full(np.shape(m_eff), dmp.gamma_host(dn_mode, dn_coef, 1.0, c.kn)) if dn_mode != dmp.MASS \
+            else dn_coef * m_eff
+
+    count = 0
+    if pairs is not None and len(pairs):
+        i, j = pairs[:, 0], pairs[:, 1]
+        off = np.sqrt(inv[i] * inv[j])
+        with np.errstate(divide="ignore"):
+            m_eff = 1.0 / (inv[i] + inv[j])
+        g = gamma(np.where(np.isfinite(m_eff), m_eff, 0.0))
+        for a, b in ((i, j), (j, i)):
+            np.add.at(k_row, a, k * (inv[a] + off))
+            np.add.at(g_row, a, g * (inv[a] + off))
+        count += len(pairs)
+    if scene.walls:
+        gi, _ = np.nonzero(wall_gaps(scene.x, scene.r, scene.walls) < 0)
+        if len(gi):
+            np.add.at(k_row, gi, k * inv[gi])
+            np.add.at(g_row, gi, gamma(m[gi]) * inv[gi])
+            count += len(gi)
+    if count == 0 or k_row.max() <= 0:
+        return
+    omega = math.sqrt(float(k_row.max()))
+    zeta = float(g_row.max()) / (2.0 * omega)
+    modes["contacts"] = (leapfrog_limit(omega, zeta), omega, zeta)
+
+
+def critical_dt(scene, pairs=None, *, tunnel_fraction: float = TUNNEL_FRACTION) -> Estimate:
     """Estimate the critical leapfrog step of a scene (see the module docstring).
 
-    pairs: optional (m, 2) array of grains in contact now, for the many-contacts bound."""
+    pairs: optional (m, 2) array of grains in contact now, for the contacts bound (the walls'
+    contacts are found here). tunnel_fraction: the engine's tunnelling guard (travel mode)."""
     c = scene.contact
     m, r = scene.m, scene.r
     inertia = scene.inertia
@@ -107,20 +182,10 @@ def critical_dt(scene, pairs=None) -> Estimate:
         rmin = float(r.min())
         kr = c.k_roll if c.k_roll is not None else (c.kt if c.friction else c.kn) * (rmin / 2.0) ** 2
         _mode(modes, "rolling", kr, imin / 2.0, 1.0, dmp.NONE, 0.0)
-    if pairs is not None and len(pairs):
-        i, j = pairs[:, 0], pairs[:, 1]
-        inv = np.where(scene.fixed, 0.0, 1.0 / m)
-        off = np.sqrt(inv[i] * inv[j])
-        row = np.zeros(scene.n)
-        np.add.at(row, i, inv[i] + off)
-        np.add.at(row, j, inv[j] + off)
-        g = int(np.argmax(row))
-        if row[g] > 0:
-            # one stiffness per contact: the stiffer of the normal and the (3x) tangential mode
-            k = max(c.kn, 3.0 * c.kt if c.friction else 0.0)
-            omega = math.sqrt(k * row[g])
-            zeta = zeta_n if zeta_n is not None else 0.0
-            modes["many contacts"] = (leapfrog_limit(omega, zeta), omega, zeta)
+    _contacts_mode(scene, pairs, modes, dn_mode, dn_coef, zeta_n)
+    speed = np.linalg.norm(scene.v, axis=1)[free] / r[free] if free.any() else np.zeros(0)
+    if len(speed) and speed.max() > 0 and tunnel_fraction > 0:
+        modes["travel"] = (tunnel_fraction / float(speed.max()), 0.0, 0.0)
     if not modes:
         return Estimate(math.inf, "none (a single free grain: no contact can form)", 0.0, 0.0, {})
     name = min(modes, key=lambda k: modes[k][0])

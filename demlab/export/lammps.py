@@ -15,9 +15,11 @@ How the scene maps (LAMMPS 29 Sep 2021, Debian's `lammps`, GRANULAR package):
 - Integrator: LAMMPS' velocity Verlet gives the same positions as demlab's leapfrog and
   velocity_verlet. The dashpots differ: LAMMPS evaluates them with the half-step velocity
   v_{k-1/2}, demlab with its estimate v_k = v_{k-1/2} + a_{k-1} dt/2. The difference is first order in
-  dt: about 0.5 % on the restitution coefficient at dt = dt_crit / 10 (measured by the reference
-  cases, which use dt = dt_crit / 50 to stay well inside 1 %). symplectic_euler and explicit_euler
-  have no LAMMPS counterpart: SceneError.
+  dt: measured on e = 0.5 (an impact, a wall bounce), LAMMPS' e is lower than demlab's by 2.4 % at
+  dt = dt_crit / 10, 1.4 % at / 20, 0.6 % at / 50, 0.3 % at / 100 (demlab stays within 0.5 % of the
+  analytic e at all of them). The reference cases use dt_crit / 100 for impacts. Without dashpot
+  forces (rolling on the incline) both codes agree to 1e-15. symplectic_euler and explicit_euler have
+  no LAMMPS counterpart: SceneError.
 - Contact law (`pair_style granular`, the default; `--pair hooke` writes `gran/hooke/history`):
   normal `hooke k_n eta_n`, never clamped (demlab does not clamp either: no `limit_damping`).
   LAMMPS' damping is either a constant force per velocity (`damping velocity`) = demlab's gamma_n,
@@ -568,8 +570,8 @@ def reference_cases(which=None) -> dict:
     """The reference scenes, each with its checks: name -> (scene, checks).
 
     All share one physics configuration (restitution 0.5, friction with a mass-proportional
-    tangential dashpot, walls, gravity), so demlab compiles its kernels once. dt = dt_crit / 50
-    keeps the two codes' dashpot evaluations (v_k against v_{k-1/2}) well inside 1 %."""
+    tangential dashpot, walls, gravity), so demlab compiles its kernels once. dt = dt_crit / 100 for
+    the impacts keeps the two codes' dashpot evaluations (v_k against v_{k-1/2}) inside 0.3 %."""
     from ..scene import Contact, Run, Scene
     from ..walls import Wall
     kn, e, g = 1.0e5, 0.5, 10.0
@@ -582,13 +584,13 @@ def reference_cases(which=None) -> dict:
     r0, r1 = 0.5, 0.35
     cases["impact"] = (Scene(x=[[0.0, 5.0], [0.0, 5.0 + r0 + r1 + 0.02]], r=[r0, r1], v=[[0.0, 1.0], [0.0, -1.0]],
                              contact=Contact(**law), walls=[floor],
-                             run=Run(gravity=(g, 0.0), dt_factor=0.02, duration=0.05, output_every=10000),
+                             run=Run(gravity=(g, 0.0), dt_factor=0.01, duration=0.05, output_every=10000),
                              name="impact"),
                        [dict(name="restitution e (grains of r 0.5, 0.35)", kind="pair_restitution", expected=e,
                              tol=0.01)])
     # 2. one grain thrown at the floor; gravity along the floor leaves the normal motion alone
     cases["wall_bounce"] = (Scene(x=[[0.0, 0.51]], r=[0.5], v=[[0.0, -1.0]], contact=Contact(**law), walls=[floor],
-                                  run=Run(gravity=(g, 0.0), dt_factor=0.02, duration=0.04, output_every=10000),
+                                  run=Run(gravity=(g, 0.0), dt_factor=0.01, duration=0.04, output_every=10000),
                                   name="wall_bounce"),
                             [dict(name="restitution e against the wall", kind="wall_restitution", normal=[0.0, 1.0],
                                   expected=e, tol=0.01)])

@@ -1,0 +1,84 @@
+"""Engine speed on the benchmark scene (../shared/bench), printed as tables.
+
+    python benchmarks/bench_engine.py            # the full set (about 10 minutes on 2 cores)
+    python benchmarks/bench_engine.py --quick    # 10k only
+
+1. demlab against LAMMPS in the same run, same cores: 10k disks on 1 thread / 1 rank, and
+   2 threads / 2 ranks; 40k disks on 2 / 2. Ratio = demlab particle-steps/s over LAMMPS'.
+2. Cost per grain on the grid broad phase from 1k to 160k grains (flat is the aim).
+3. Broad phases at small n (brute force should stay usable up to a few thousand grains).
+4. What leaving physics out saves: the same packing frictionless; and energy bookkeeping.
+Every demlab timing runs in a fresh process (threads and precision are per process) and excludes
+set-up and compilation, which are reported apart (time to first step) with memory per grain.
+"""
+import argparse
+import os
+import sys
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+from demlab.bench import _child, time_lammps  # noqa: E402
+
+
+def fmt(r):
+    if "error" in r:
+        return "error: " + r["error"].strip().splitlines()[-1][:150]
+    return (f"{r['particle_steps_per_s']:10.3g}  n={r['n']:6d}  {r['wall_s']/r['steps']*1e3:7.3f} ms/step  "
+            f"first step {r['first_step_s']:5.1f} s  {r['bytes_per_grain']:5.0f} B/grain  mode={r['mode']}")
+
+
+def demlab_row(**kw):
+    threads = kw.pop("threads", 1)
+    return _child(dict(kw, threads=threads))
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--steps", type=int, default=1000)
+    a = ap.parse_args()
+    steps = a.steps
+    print("== 1. demlab vs LAMMPS, same run, same cores (grid broad phase, f64; energy bookkeeping off) ==")
+    cases = [(1, 1), (1, 2)] if a.quick else [(1, 1), (1, 2), (4, 2)]
+    for tiles, cores in cases:
+        st = steps if tiles == 1 else max(steps // 2, 200)
+        lam = time_lammps(tiles, st, ranks=cores)
+        for prec in ("f64", "f32"):
+            d = demlab_row(tiles=tiles, steps=st, precision=prec, threads=cores)
+            ratio = (f"{d['particle_steps_per_s'] / lam['particle_steps_per_s']:.2f}x"
+                     if lam and "particle_steps_per_s" in lam and "particle_steps_per_s" in d else "n/a")
+            print(f"n={tiles * 10000:6d} cores={cores} {prec}: demlab {fmt(d)}")
+            print(f"{'':24s}LAMMPS {lam['particle_steps_per_s']:10.3g}   ratio {ratio}" if lam and "particle_steps_per_s" in lam
+                  else f"{'':24s}LAMMPS not available ({'not installed' if lam is None else lam.get('error', '')[:100]})")
+    if a.quick:
+        return
+    print("\n== 2. cost per grain, grid broad phase, f64, 1 thread and 2 threads ==")
+    for threads in (1, 2):
+        base = None
+        for n_limit, tiles in ((1000, 1), (3000, 1), (None, 1), (None, 4), (None, 16)):
+            st = steps if tiles == 1 else max(steps // (2 if tiles == 4 else 5), 100)
+            d = demlab_row(tiles=tiles, steps=st, n_limit=n_limit, threads=threads)
+            if "error" in d:
+                print("  ", fmt(d))
+                continue
+            ns = 1e9 / d["particle_steps_per_s"]
+            base = base or ns
+            print(f"  threads={threads} {fmt(d)}   {ns:6.1f} ns/particle-step  ({ns / base:.2f}x the 1k cost)")
+    print("\n== 3. broad phases (1 thread, f64) ==")
+    for bp in ("brute", "grid", "sap", "delaunay"):
+        for n_limit in (1000, 3000):
+            d = demlab_row(tiles=1, steps=200, n_limit=n_limit, broadphase=bp, threads=1)
+            print(f"  {bp:8s} {fmt(d)}  rebuilds={d.get('rebuilds')}")
+    print("\n== 4. leaving physics out (10k, 1 thread, f64) ==")
+    fr = demlab_row(tiles=1, steps=steps, threads=1)
+    nofr = demlab_row(tiles=1, steps=steps, threads=1, friction=False)
+    print(f"  with friction   {fmt(fr)}")
+    print(f"  frictionless    {fmt(nofr)}")
+    en = demlab_row(tiles=1, steps=steps, threads=1, energy=True)
+    print(f"  + energy books  {fmt(en)}")
+    if "error" not in fr and "error" not in nofr:
+        print(f"  frictionless saves {100 * (1 - fr['particle_steps_per_s'] / nofr['particle_steps_per_s']):.0f}% "
+              f"of the time per step and {fr['bytes_per_grain'] - nofr['bytes_per_grain']:.0f} B/grain")
+
+
+if __name__ == "__main__":
+    main()
