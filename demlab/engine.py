@@ -73,10 +73,10 @@ class Config:
 @ti.data_oriented
 class Engine:
     # int status slots (st) and float slots (sf)
-    N, NW, NV, STEP, LAST, STAGE, HALT, G1, G2, NPAIRS, NEED, NBUILD, OVF, NFAULT, FORCE, MOVED = range(16)
+    N, NW, NV, STEP, LAST, STAGE, HALT, G1, G2, NPAIRS, NEED, NBUILD, OVF, NFAULT, FORCE, MOVED, PRIME = range(17)
     DT, MAXD2, HVAL, T0 = range(4)
     # parameter slots (prm)
-    KN, CN, KT, CT, MU, MUR, KR, GX, GY, SKIN, TUNNELF, OVERLAPF, H = range(13)
+    KN, CN, KT, CT, MU, MUR, KR, GX, GY, SKIN, TUNNELF, OVERLAPF, H, START = range(14)
     # halt codes, for the modules whose @ti.func receive the engine
     H_OVERFLOW, H_FAR = OVERFLOW, FAR
 
@@ -89,7 +89,7 @@ class Engine:
         vec = lambda: ti.Vector.field(2, fp)
         sca = lambda: ti.field(fp)
         self.st, self.sf, self.prm = ti.field(ti.i32), ti.field(ti.f64), ti.field(fp)
-        fb.dense(ti.i, 16).place(self.st)
+        fb.dense(ti.i, 24).place(self.st)
         fb.dense(ti.i, 8).place(self.sf)
         fb.dense(ti.i, 16).place(self.prm)
         # grains: what the pair loop reads of a partner sits together (one or two cache lines)
@@ -195,16 +195,25 @@ class Engine:
         self.decide_rebuild(inline_rebuild)
         if ti.static(inline_rebuild):
             neighbors.rebuild(self)
-        self.pair_forces(True)
-        self.gather(True)
+        self.pair_forces()
+        self.gather()
         self.end_step()
+
+    # The first force evaluation (t = 0) is a pass of the same step with st[PRIME] = 1: no drift
+    # (dx = 0, v_est = v), a forced rebuild, forces stored without a kick, then the integrator's
+    # start v <- v0 + start_factor a0 dt. One kernel then serves both: half the compile time.
 
     @ti.func
     def drift(self):
         dt = ti.cast(self.sf[Engine.DT], self.fp)
         half_skin = 0.5 * self.prm[Engine.SKIN]
         for i in range(self.st[Engine.N]):
-            if self.go() and self.st[Engine.STAGE] == 0:
+            if self.go() and self.st[Engine.PRIME] == 1:
+                self.v_est[i] = self.v[i]
+                self.om_est[i] = self.om[i]
+                self.dx[i] = ti.Vector([0.0, 0.0])
+                self.dth[i] = 0.0
+            elif self.go() and self.st[Engine.STAGE] == 0:
                 self.integ.drift(self, i, dt)
                 d = self.x[i] - self.x_ref[i]
                 if d.dot(d) > half_skin * half_skin:
@@ -237,13 +246,17 @@ class Engine:
 
     @ti.func
     def end_step(self):
+        prime = self.st[Engine.PRIME]
         if self.go():
             self.st[Engine.STAGE] = 0
-            self.st[Engine.STEP] += 1
+            if prime == 1:
+                self.st[Engine.PRIME] = 0
+            else:
+                self.st[Engine.STEP] += 1
         if ti.static(self.cfg.walls):
             # walls move with their velocity (which the host may change between steps: a servo)
             for w in range(self.st[Engine.NW]):
-                if self.go():
+                if self.go() and prime == 0:
                     dt = ti.cast(self.sf[Engine.DT], self.fp)
                     self.wall_p[w] += self.wall_v[w] * dt
                     if self.wall_kind[w] == 1:
@@ -254,7 +267,7 @@ class Engine:
         return 1.0 / (self.inv_m[i] + self.inv_m[j])
 
     @ti.func
-    def contact(self, dn, vn, du, vt, dth, ht, hr, m_eff, r_eff, incr: ti.template()):
+    def contact(self, dn, vn, du, vt, dth, ht, hr, m_eff, r_eff):
         """The contact law at one contact, in its local frame (n, t).
 
         dn: delta_n (< 0); vn: d(delta_n)/dt; du, vt: tangential displacement increment and
@@ -262,30 +275,27 @@ class Engine:
         Returns (F_n, F_t, M_r, new ht, new hr, dissipated energy of this step)."""
         p = ti.static(self.prm)
         dt = ti.cast(self.sf[Engine.DT], self.fp)
-        du_e, dth_e = du, dth
-        if ti.static(not incr):      # the initial force evaluation integrates no displacement
-            du_e, dth_e = 0.0, 0.0
         gn = dmp.gamma(self.cfg.damping, p[Engine.CN], m_eff, p[Engine.KN])
         fn = self.law.normal.force(dn, vn, p[Engine.KN], gn)
         diss = gn * vn * vn * dt
         ft, mr, ht_new, hr_new = 0.0, 0.0, ht, hr
         if ti.static(self.cfg.friction):
             gt = dmp.gamma(self.cfg.tdamping, p[Engine.CT], m_eff, p[Engine.KT])
-            ft, ht_new = self.law.tangential.update(ht, du_e, vt, fn,
+            ft, ht_new = self.law.tangential.update(ht, du, vt, fn,
                                                     p[Engine.KT], gt, p[Engine.MU])
-            slip = du_e - (ht_new - ht)
+            slip = du - (ht_new - ht)
             diss += gt * vt * vt * dt + ti.abs((ft + gt * vt) * slip)
         if ti.static(self.cfg.rolling):
             kr = p[Engine.KR]
             if kr < 0:
                 kr = (p[Engine.KT] if ti.static(self.cfg.friction) else p[Engine.KN]) * r_eff * r_eff
-            mr, hr_new = self.law.rolling.update(hr, dth_e, fn, kr,
+            mr, hr_new = self.law.rolling.update(hr, dth, fn, kr,
                                                  p[Engine.MUR], r_eff)
-            diss += ti.abs(mr * (dth_e - (hr_new - hr)))
+            diss += ti.abs(mr * (dth - (hr_new - hr)))
         return fn, ft, mr, ht_new, hr_new, diss
 
     @ti.func
-    def pair_forces(self, incr: ti.template()):
+    def pair_forces(self):
         """Force of every listed pair, stored per pair (gathered per grain afterwards, so that
         every sum runs in a fixed order: runs are reproducible bit for bit on any thread count)."""
         for q in range(self.st[Engine.NPAIRS]):
@@ -308,7 +318,7 @@ class Engine:
                     if ti.static(self.cfg.rolling):
                         hr = self.pair_dr[q]
                     fn, ft, mr, ht, hr, diss = self.contact(dn, vn, du, vt, self.dth[i] - self.dth[j], ht, hr,
-                                                            self.m_eff(i, j), ri * rj / (ri + rj), incr)
+                                                            self.m_eff(i, j), ri * rj / (ri + rj))
                     self.pf[q] = -fn * n + ft * t
                     self.pft[q] = ft
                     self.pfn[q] = fn
@@ -334,7 +344,7 @@ class Engine:
                         self.pdiss[q] = 0.0
 
     @ti.func
-    def wall_contact(self, i, w, incr: ti.template()):
+    def wall_contact(self, i, w):
         """Force and torque of wall w on grain i (the same law, m* = m_i, r_eff = r_i)."""
         f = ti.Vector([0.0, 0.0])
         tq, diss, work = 0.0, 0.0, 0.0
@@ -369,7 +379,7 @@ class Engine:
                 ht = self.wdt[k]
             if ti.static(self.cfg.rolling):
                 hr = self.wdr[k]
-            fn, ft, mr, ht, hr, diss = self.contact(dn, vn, du, vt, self.dth[i], ht, hr, self.m[i], ri, incr)
+            fn, ft, mr, ht, hr, diss = self.contact(dn, vn, du, vt, self.dth[i], ht, hr, self.m[i], ri)
             f = -fn * n + ft * t
             tq = ri * ft + mr
             work = f.dot(vw) * dt
@@ -389,7 +399,7 @@ class Engine:
         return f, tq, diss, work
 
     @ti.func
-    def gather(self, kick: ti.template()):
+    def gather(self):
         """F_i = m_i g + sum of its pairs + walls, in list order; then the integrator's kick."""
         dt = ti.cast(self.sf[Engine.DT], self.fp)
         for i in range(self.st[Engine.N]):
@@ -421,7 +431,7 @@ class Engine:
                 if ti.static(self.cfg.walls):
                     work = 0.0
                     for w in range(self.st[Engine.NW]):
-                        fw, tw, dw, ww = self.wall_contact(i, w, kick)
+                        fw, tw, dw, ww = self.wall_contact(i, w)
                         f += fw
                         tq += tw
                         diss += dw
@@ -434,11 +444,13 @@ class Engine:
                 alpha = tq * self.inv_I[i]
                 if not (ti.abs(acc[0]) < 1e300 and ti.abs(acc[1]) < 1e300 and ti.abs(alpha) < 1e300):
                     self.fault(NAN, i, -1, 0.0)
-                if ti.static(kick):
+                if self.st[Engine.PRIME] == 0:
                     self.integ.kick(self, i, acc, alpha, dt)
                 else:
                     self.a[i] = acc
                     self.al[i] = alpha
+                    self.v[i] += self.prm[Engine.START] * dt * acc
+                    self.om[i] += self.prm[Engine.START] * dt * alpha
 
     # ------------------------------------------------------------------ kernels
     @ti.kernel
@@ -472,22 +484,6 @@ class Engine:
     def finish_host_rebuild(self):
         """After the host wrote a new list (sap, delaunay): history, incident list, bookkeeping."""
         neighbors.finish(self)
-
-    @ti.kernel
-    def prime(self, start_factor: ti.f64):
-        """Forces at the initial state, then v <- v0 + start_factor a0 dt (the half-step start)."""
-        dt = ti.cast(self.sf[Engine.DT], self.fp)
-        for i in range(self.st[Engine.N]):
-            self.v_est[i] = self.v[i]
-            self.om_est[i] = self.om[i]
-            self.dx[i] = ti.Vector([0.0, 0.0])
-            self.dth[i] = 0.0
-        self.pair_forces(False)
-        self.gather(False)
-        for i in range(self.st[Engine.N]):
-            if self.go():
-                self.v[i] += start_factor * dt * self.a[i]
-                self.om[i] += start_factor * dt * self.al[i]
 
 
 # ---------------------------------------------------------------------- the pool

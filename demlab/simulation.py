@@ -106,7 +106,6 @@ class Simulation:
         self._compile_s = None
         self._closed = False
         self._chunk = 8
-        self._step_compile_s = None
         self.e0 = None
         if _prime:
             self._prime()
@@ -158,14 +157,14 @@ class Simulation:
             e.e_wall.fill(0)
         h = 2.0 * float(scene.r.max()) + self.skin
         p = self._params
-        prm = np.zeros(16)
+        prm = np.zeros(e.prm.shape[0])
         for slot, val in ((Engine.KN, p["kn"]), (Engine.CN, p["cn"]), (Engine.KT, p["kt"]), (Engine.CT, p["ct"]),
                           (Engine.MU, p["mu"]), (Engine.MUR, p["mur"]), (Engine.KR, p["kr"]), (Engine.GX, p["gx"]),
                           (Engine.GY, p["gy"]), (Engine.SKIN, self.skin), (Engine.TUNNELF, p["tunnel"]),
                           (Engine.OVERLAPF, p["overlap"]), (Engine.H, h)):
             prm[slot] = val
         e.prm.from_numpy(prm.astype(_np_fp(self.cfg.precision)))
-        st = np.zeros(16, np.int32)
+        st = np.zeros(e.st.shape[0], np.int32)
         st[Engine.N], st[Engine.NW], st[Engine.NV] = n, len(scene.walls), scene.run.neighbor_every
         e.st.from_numpy(st)
         sf = np.zeros(8)
@@ -179,27 +178,36 @@ class Simulation:
             e.pair_dr.fill(0)
 
     def _prime(self):
-        """First neighbour list and forces at t = 0, then the integrator's start (v_1/2 for leapfrog)."""
+        """First neighbour list and forces at t = 0, then the integrator's start (v_1/2 for
+        leapfrog): a pass of the step kernel itself with st[PRIME] = 1 (see engine.py)."""
         t = time.perf_counter()
-        self._build_list_now()
-        self.eng.prime(float(self.integrator.start_factor))
-        self._check_halt(self.eng.st.to_numpy())
-        self._compile_s = time.perf_counter() - t
+        e = self.eng
+        e.prm[Engine.START] = float(self.integrator.start_factor)
+        st = e.st.to_numpy()
+        st[Engine.PRIME], st[Engine.FORCE] = 1, 1
+        e.st.from_numpy(st)
+        while True:
+            if self.mode == "serial":
+                e = self.eng
+                e.advance(1)
+            else:
+                self.eng.step_parallel()
+            st = self.eng.st.to_numpy()
+            self._check_halt(st)
+            if st[Engine.PRIME] == 0 and st[Engine.HALT] == eng_mod.OK:
+                break
+        self._compile_s = time.perf_counter() - t      # the step kernel compiles here
         self.e0 = self.energies()["total"]
 
     def _build_list_now(self):
+        """A step halted for its rebuild (parallel mode): build the list, then the step goes on."""
         e = self.eng
-        if self.broadphase.on_host:
-            e.st[Engine.NEED] = 1
-            self._host_rebuild()
-        else:
-            e.rebuild_now()
-            st = e.st.to_numpy()
-            if st[Engine.HALT] == eng_mod.OVERFLOW:
-                self._grow(int(st[Engine.OVF]))
-                self._build_list_now()
-                return
-            self._check_halt(st)
+        e.rebuild_now()
+        st = e.st.to_numpy()
+        if st[Engine.HALT] == eng_mod.OVERFLOW:
+            self._grow(int(st[Engine.OVF]))
+            return
+        self._check_halt(st)
 
     # ------------------------------------------------------------------ running
     @property
@@ -210,23 +218,9 @@ class Simulation:
     def t(self) -> float:
         return self.t0 + self.steps_done * self.dt
 
-    def _warm(self):
-        """Compile the step kernel before timing anything (a zero-step launch)."""
-        if self._step_compile_s is None:
-            t = time.perf_counter()
-            if self.mode == "serial":
-                self.eng.advance(0)
-            else:
-                st = self.eng.st.to_numpy()
-                self.eng.st[Engine.HALT] = 99         # a halted launch compiles and does nothing
-                self.eng.step_parallel()
-                self.eng.st[Engine.HALT] = int(st[Engine.HALT])
-            self._step_compile_s = time.perf_counter() - t
-
     def step(self, k: int = 1) -> None:
         """Advance k steps (no outputs, no energy check)."""
         self._ensure_open()
-        self._warm()
         t = time.perf_counter()
         target = self.steps_done + int(k)
         while self.steps_done < target:
@@ -314,7 +308,7 @@ class Simulation:
         x = e.x.to_numpy()[:n].astype(float)
         pairs = self.broadphase.pairs(x, self.scene.r[self.order], self.skin)
         if len(pairs) > e.P:
-            self._grow(len(pairs))
+            self._grow(len(pairs), from_old_list=False)   # nothing saved yet: the list is current
             e = self.eng
         st = e.st.to_numpy()
         st[Engine.HALT] = eng_mod.OK
@@ -330,10 +324,11 @@ class Simulation:
         e.pair_j.from_numpy(pj)
         e.finish_host_rebuild()
 
-    def _grow(self, needed: int):
-        """The list is full: a larger engine, the state carried over, the same step resumed."""
+    def _grow(self, needed: int, from_old_list: bool = True):
+        """The list is full: a larger engine, the state carried over, the same step resumed.
+        An in-kernel rebuild has already saved the list it replaces (from_old_list)."""
         old = self.eng
-        state = self.export_state(from_old_list=True)
+        state = self.export_state(from_old_list=from_old_list)
         P = int(1.5 * needed) + 1024
         self.eng = eng_mod.acquire(self.cfg, old.N_cap, P, old.C, old.W)
         self._upload(self.scene)
@@ -399,14 +394,11 @@ class Simulation:
             put(e.e_wall, s["e_wall"], e.N_cap)
         st = s["st"].copy()
         st[Engine.HALT], st[Engine.NFAULT], st[Engine.FORCE] = 0, 0, 1   # the next step rebuilds the list
-        if st[Engine.STAGE] == 1:
-            st[Engine.NEED] = 1
         e.st.from_numpy(st.astype(np.int32))
         e.sf.from_numpy(s["sf"])
         self.steps_done, self.t0 = int(s["steps_done"]), float(s["t0"])
-        if st[Engine.STAGE] == 1:
-            # resumed mid-step (a grown list): rebuild now, the step goes on from the forces
-            self._build_list_now()
+        # FORCE = 1: the next pass of the step kernel rebuilds the list from the restored one
+        # (handing its springs over), mid-step after a grown list, or at a step boundary
 
     def save_checkpoint(self, path) -> str:
         """Write the whole state and the scene, atomically (temporary file, then rename)."""
@@ -605,7 +597,7 @@ class Simulation:
         sps = self.steps_done / self.wall_s if self.wall_s > 0 else 0.0
         return dict(steps=self.steps_done, t=self.t, dt=self.dt, dt_crit=self.estimate.dt,
                     dt_crit_mode=self.estimate.mode, wall_s=self.wall_s, setup_s=self.setup_s,
-                    first_step_s=(self._compile_s or 0.0) + (self._step_compile_s or 0.0), steps_per_s=sps, particle_steps_per_s=sps * self.n,
+                    first_step_s=self._compile_s, steps_per_s=sps, particle_steps_per_s=sps * self.n,
                     n=self.n, kinetic_energy=en["kinetic"], potential_energy=en["potential"],
                     elastic_energy=en["elastic"], dissipated_energy=en["dissipated"], wall_work=en["wall_work"],
                     max_overlap_over_diameter=ov, contacts=int(len(ct["pairs"])),

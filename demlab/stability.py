@@ -21,8 +21,9 @@ The scene's fastest modes:
                          the start (a grain squeezed between two walls, or the bottom grain of a stack,
                          is faster than any single contact); its damping is bounded the same way, from
                          the dashpots' row sums, so the stiff collective mode gets its larger zeta
-- travel:                dt < tunnel_fraction r_i / |v_i|, the engine's tunnelling guard: a grain
-                         that moves more than that in one step is stopped with a FaultError
+- travel:                dt |v_i| < tunnel_fraction r_i, the engine's tunnelling guard (a grain that
+                         moves more than that in one step is stopped with a FaultError), with the
+                         start velocities, allowing for the speed a stiff impact can add (below)
 The estimate is the smallest limit over these.
 """
 from __future__ import annotations
@@ -185,7 +186,16 @@ def critical_dt(scene, pairs=None, *, tunnel_fraction: float = TUNNEL_FRACTION) 
     _contacts_mode(scene, pairs, modes, dn_mode, dn_coef, zeta_n)
     speed = np.linalg.norm(scene.v, axis=1)[free] / r[free] if free.any() else np.zeros(0)
     if len(speed) and speed.max() > 0 and tunnel_fraction > 0:
-        modes["travel"] = (tunnel_fraction / float(speed.max()), 0.0, 0.0)
+        # a grain can leave a stiff contact faster than it came in: the leapfrog's energy error
+        # raises the speed by up to 1 / sqrt(1 - (omega dt / 2)^2) (omega: the fastest contact mode);
+        # dt v that factor <= tunnel_fraction r  gives  dt = a / sqrt(1 + (a omega / 2)^2)
+        a = tunnel_fraction / float(speed.max())
+        w = max((v[1] for v in modes.values()), default=0.0)
+        travel = a / math.sqrt(1.0 + (0.5 * a * w) ** 2)
+        # slow grains: the bound tends to the contact limit 2 / omega itself; it is a mode of its own
+        # only where it binds
+        if travel < 0.99 * min((v[0] for v in modes.values()), default=math.inf):
+            modes["travel"] = (travel, 0.0, 0.0)
     if not modes:
         return Estimate(math.inf, "none (a single free grain: no contact can form)", 0.0, 0.0, {})
     name = min(modes, key=lambda k: modes[k][0])

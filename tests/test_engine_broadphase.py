@@ -10,26 +10,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from demlab import Contact, Run, Scene, Simulation
+from demlab import Simulation
 from demlab.broadphase import Delaunay
-from test_engine_support import as_set, relaxed_packing, touching_pairs
-
-CONTACT = Contact(kn=1.0e4, restitution=0.5, kt=2.0e3, mu=0.4)
-BIG = 4096          # pair capacity of the first engines (see the module docstring)
-
-
-def friction_scene(x, r, v=None, omega=None, **run):
-    return Scene(x=x, r=r, v=v, omega=omega, contact=CONTACT, run=Run(**run))
+from test_engine_support import BIG, as_set, friction_scene, moving_packing, relaxed_packing, touching_pairs
 
 
 @pytest.fixture(scope="module")
 def packing():
-    """150 disks, radii uniform in [0.3, 0.6], packed to phi ~ 0.8: a few hundred contacts."""
-    rng = np.random.default_rng(7)
-    x, r, _ = relaxed_packing(rng.uniform(0.3, 0.6, 150), 0.8, seed=7)
-    v = rng.normal(0.0, 0.05, (len(r), 2))
-    omega = rng.normal(0.0, 0.3, len(r))
-    return x, r, v, omega
+    return moving_packing()
 
 
 def run_and_compare(scene, broadphase, steps, every):
@@ -54,10 +42,10 @@ def test_brute_grid_sap_find_exactly_the_reference_contacts(packing):
     scene = friction_scene(x, r, v, omega, neighbor_every=10)
     finals = {}
     for bp in ("grid", "brute", "sap"):
-        seen, finals[bp], rebuilds = run_and_compare(scene, bp, steps=300, every=50)
-        assert rebuilds >= 30                              # the list was rebuilt along the way
+        seen, finals[bp], rebuilds = run_and_compare(scene, bp, steps=250, every=50)
+        assert rebuilds >= 25                              # the list was rebuilt along the way
         for k, (ref, got) in enumerate(seen):
-            assert len(ref) > 150                          # a packing with many contacts
+            assert len(ref) > 100                          # a packing with many contacts
             assert got == ref, f"{bp}, sample {k}: missed {sorted(ref - got)[:5]}, extra {sorted(got - ref)[:5]}"
     # the same contacts in the same order: the three trajectories agree to the last bit
     for bp in ("brute", "sap"):

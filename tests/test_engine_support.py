@@ -10,7 +10,17 @@ import math
 import numpy as np
 from scipy.spatial import cKDTree
 
-from demlab import Wall
+from demlab import Contact, Run, Scene, Wall
+
+# The physics most engine tests share (friction, restitution, no walls, no gravity): one compiled
+# engine per broad phase serves them all. BIG: the pair capacity of the first engine built, so
+# that later scenes (and a grown list) fit in the pooled engine without compiling another.
+FRICTION = Contact(kn=1.0e4, restitution=0.5, kt=2.0e3, mu=0.4)
+BIG = 4096
+
+
+def friction_scene(x, r, v=None, omega=None, contact=FRICTION, density=1.0, **run):
+    return Scene(x=x, r=r, v=v, omega=omega, density=density, contact=contact, run=Run(**run))
 
 
 def touching_pairs(x, r):
@@ -72,6 +82,15 @@ def relaxed_packing(r, fraction, seed, max_overlap=0.02, squeeze=0.985):
     return x, r, side
 
 
+def moving_packing(n=150, seed=7, speed=0.05, spin=0.3):
+    """n disks, radii uniform in [0.3, 0.6], packed to phi ~ 0.8 with small random velocities and
+    spins: a few hundred contacts, friction springs loaded, the list rebuilt as it moves (with no
+    walls it slowly expands: keep runs to a few hundred steps)."""
+    rng = np.random.default_rng(seed)
+    x, r, _ = relaxed_packing(rng.uniform(0.3, 0.6, n), 0.8, seed=seed)
+    return x, r, rng.normal(0.0, speed, (n, 2)), rng.normal(0.0, spin, n)
+
+
 def box(x0, y0, x1, y1):
     """Four line walls enclosing [x0, x1] x [y0, y1] (floor, ceiling, left, right), normals inward."""
     return [Wall.line((x0, y0), (0.0, 1.0)), Wall.line((x0, y1), (0.0, -1.0)),
@@ -86,3 +105,23 @@ def zeta_of(e):
 
 def restitution_of(zeta):
     return math.exp(-math.pi * zeta / math.sqrt(1.0 - zeta ** 2))
+
+
+def box_scene(x, r, v=None, contact=None, side=20.0, **run):
+    """Grains in a square box of 4 line walls, frictionless, no gravity (the 'gas' physics)."""
+    return Scene(x=x, r=r, v=v, contact=contact if contact is not None else Contact(kn=1.0e4, restitution=1.0),
+                 walls=box(0.0, 0.0, side, side), run=Run(**run))
+
+
+def random_gas(n, side, seed, r_min=0.3, r_max=0.5, speed=1.0):
+    """n disks at random non-overlapping places in the box [0, side]^2, random velocities."""
+    rng = np.random.default_rng(seed)
+    r = rng.uniform(r_min, r_max, n)
+    x = np.zeros((n, 2))
+    k = 0
+    while k < n:
+        p = rng.uniform(r[k] + 0.01, side - r[k] - 0.01, 2)
+        if k == 0 or np.all(np.linalg.norm(x[:k] - p, axis=1) > r[:k] + r[k] + 0.01):
+            x[k] = p
+            k += 1
+    return x, r, rng.normal(0.0, speed, (n, 2))

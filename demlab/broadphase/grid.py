@@ -51,8 +51,8 @@ class Grid:
     def visit(self, e: ti.template(), i, fill: ti.template(), base):
         cnt = 0
         ci = e.cell[i]
-        for ox, oy in ti.static(ti.ndrange((-1, 2), (-1, 2))):
-            c = ci + ti.Vector([ox, oy])
+        for o in range(9):       # a loop, not 9 unrolled copies: the kernels compile faster
+            c = ci + ti.Vector([o % 3 - 1, o // 3 - 1])
             b = self.bucket(e, c)
             for k in range(e.cell_start[b], e.cell_start[b + 1]):
                 j = e.cell_list[k]

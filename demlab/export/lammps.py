@@ -15,9 +15,9 @@ How the scene maps (LAMMPS 29 Sep 2021, Debian's `lammps`, GRANULAR package):
 - Integrator: LAMMPS' velocity Verlet gives the same positions as demlab's leapfrog and
   velocity_verlet. The dashpots differ: LAMMPS evaluates them with the half-step velocity
   v_{k-1/2}, demlab with its estimate v_k = v_{k-1/2} + a_{k-1} dt/2. The difference is first order in
-  dt: measured on e = 0.5 (an impact, a wall bounce), LAMMPS' e is lower than demlab's by 2.4 % at
-  dt = dt_crit / 10, 1.4 % at / 20, 0.6 % at / 50, 0.3 % at / 100 (demlab stays within 0.5 % of the
-  analytic e at all of them). The reference cases use dt_crit / 100 for impacts. Without dashpot
+  dt: measured on e = 0.5 (an impact, a wall bounce), the two codes' e differ by 2.4 % at
+  dt = dt_crit / 10 (LAMMPS lower: 0.487 against demlab's 0.499), 1.4 % at / 20, 0.6 % at / 50 and
+  0.2-0.3 % at / 100 (demlab stays within 0.5 % of the analytic e at all of them). The reference cases use dt_crit / 100 for impacts. Without dashpot
   forces (rolling on the incline) both codes agree to 1e-15. symplectic_euler and explicit_euler have
   no LAMMPS counterpart: SceneError.
 - Contact law (`pair_style granular`, the default; `--pair hooke` writes `gran/hooke/history`):
@@ -68,8 +68,6 @@ import os
 import re
 import shutil
 import subprocess
-import sys
-import time
 
 import numpy as np
 
@@ -77,7 +75,7 @@ from ..errors import SceneError
 
 MAX_TYPES = 16
 FILES = dict(input="in.lammps", data="scene.data", scene="scene.toml", manifest="manifest.json", dump="traj.dump",
-             log="log.lammps")
+             final="final.dump", log="log.lammps")
 INTEGRATORS_OK = ("leapfrog", "velocity_verlet")
 
 
@@ -92,12 +90,19 @@ def _law_numbers(contact, m_eff: float, r_eff: float) -> dict:
     LAMMPS needs, in demlab's units (eta in force per velocity, k_r as a moment per radian)."""
     from ..contact.damping import gamma_host
     from ..stability import damping_of
+    from ..contact.damping import CONSTANT, MASS
     (dn_mode, dn_coef), (dt_mode, dt_coef) = damping_of(contact)
     kt = contact.kt or 0.0
     eta_n = gamma_host(dn_mode, dn_coef, m_eff, contact.kn)
     eta_t = gamma_host(dt_mode, dt_coef, m_eff, kt) if contact.friction else 0.0
+    # the same per unit reduced mass (1/time, LAMMPS' mass_velocity and gran/hooke), exact when given so
+    nu_n = dn_coef if dn_mode == MASS else eta_n / m_eff
+    nu_t = dt_coef if (dt_mode == MASS and contact.friction) else eta_t / m_eff
+    # tangential dashpot over normal dashpot (granular's x_gammat); exact when both scale alike
+    x_t = (dt_coef / dn_coef if dt_mode == dn_mode and dn_mode in (MASS, CONSTANT) else eta_t / eta_n) \
+        if (contact.friction and eta_n > 0) else 0.0
     k_r = contact.k_roll if contact.k_roll is not None else (kt if contact.friction else contact.kn) * r_eff ** 2
-    return dict(eta_n=eta_n, eta_t=eta_t, k_r=k_r, dn_mode=dn_mode)
+    return dict(eta_n=eta_n, eta_t=eta_t, nu_n=nu_n, nu_t=nu_t, x_t=x_t, k_r=k_r, dn_mode=dn_mode)
 
 
 def _granular_args(contact, m_eff, r_eff, where):
@@ -106,7 +111,7 @@ def _granular_args(contact, m_eff, r_eff, where):
     c = contact
     v = _law_numbers(c, m_eff, r_eff)
     mass_mode = v["dn_mode"] == MASS
-    eta_written = v["eta_n"] / m_eff if mass_mode else v["eta_n"]
+    eta_written = v["nu_n"] if mass_mode else v["eta_n"]
     words = ["hooke", _f(c.kn), _f(eta_written)]
     if c.friction:
         if v["eta_n"] == 0.0 and v["eta_t"] > 0.0:
@@ -115,8 +120,7 @@ def _granular_args(contact, m_eff, r_eff, where):
                 f"or gamma_n_mass) cannot be written in LAMMPS' pair_style granular, whose tangential damping is "
                 f"x_gammat * eta_n ({where}); fix: export with --pair hooke (gran/hooke/history), or give a normal "
                 f"damping")
-        x = v["eta_t"] / v["eta_n"] if v["eta_n"] > 0 else 0.0
-        words += ["tangential", "linear_history", _f(c.kt), _f(x), _f(c.mu)]
+        words += ["tangential", "linear_history", _f(c.kt), _f(v["x_t"]), _f(c.mu)]
     else:
         words += ["tangential", "linear_nohistory", "0.0", "0.0"]
     if c.rolling:
@@ -134,7 +138,17 @@ def _hooke_args(contact, m_eff, r_eff, where):
     v = _law_numbers(c, m_eff, r_eff)
     kt = c.kt if c.friction else 0.0
     mu = c.mu if c.friction else 0.0
-    return [_f(c.kn), _f(kt), _f(v["eta_n"] / m_eff), _f(v["eta_t"] / m_eff), _f(mu), "1"]
+    return [_f(c.kn), _f(kt), _f(v["nu_n"]), _f(v["nu_t"]), _f(mu), "1"]
+
+
+def _all_same(arg_lists, rel=1e-12) -> bool:
+    """Whether these argument lists are equal (numbers up to round-off: m* cancels only to the last bit)."""
+    def same(a, b):
+        try:
+            return math.isclose(float(a), float(b), rel_tol=rel, abs_tol=0.0)
+        except ValueError:
+            return a == b
+    return all(len(x) == len(arg_lists[0]) and all(same(p, q) for p, q in zip(x, arg_lists[0])) for x in arg_lists)
 
 
 def _species(scene):
@@ -156,9 +170,9 @@ def _assign_types(scene, pair: str):
     probe = sorted({int(np.argmin(m_s)), int(np.argmax(m_s)), int(np.argmin(r_s)), int(np.argmax(r_s))})
     classes = [(m_s[a] * m_s[b] / (m_s[a] + m_s[b]), r_s[a] * r_s[b] / (r_s[a] + r_s[b]), "grain-grain")
                for k, a in enumerate(probe) for b in probe[k:]]
-    pair_args = {tuple(args_of(c, me, re_, w)) for me, re_, w in classes}
-    wall_args = {tuple(args_of(c, m_s[a], r_s[a], "grain-wall")) for a in probe} if scene.walls else set()
-    if len(pair_args) == 1 and len(wall_args) <= 1:
+    pair_args = [args_of(c, me, re_, w) for me, re_, w in classes]
+    wall_args = [args_of(c, m_s[a], r_s[a], "grain-wall") for a in probe] if scene.walls else []
+    if _all_same(pair_args) and _all_same(wall_args):
         return np.ones(scene.n, int), r_s[:1], m_s[:1], True
     if pair == "hooke":
         raise SceneError(
@@ -362,7 +376,9 @@ def export_lammps(scene, outdir, *, pair: str = "granular", dump_every: int | No
           "thermo_style custom step atoms ke", f"thermo {every}", "thermo_modify norm no",
           f"dump traj all custom {every} {FILES['dump']} id x y vx vy omegaz radius",
           "dump_modify traj sort id format float %.17g",
-          f"run {nsteps}"]
+          f"run {nsteps}",
+          # the last state, also when the run's length is not a multiple of the dump interval
+          f"write_dump all custom {FILES['final']} id x y vx vy omegaz radius modify sort id format float %.17g"]
     atomic_write_text(paths["input"], "\n".join(L) + "\n")
     scene.save(paths["scene"])
     manifest = dict(name=scene.name, n=scene.n, dt=dt, steps=nsteps, dump_every=every, pair=pair, types=ntypes,
@@ -404,6 +420,19 @@ def read_lammps_dump(path) -> dict:
                 omega=A[:, :, 5], r=A[0, :, 6])
 
 
+def read_lammps_trajectory(outdir) -> dict:
+    """The dump frames of an exported folder, with the final state (write_dump) appended when the
+    run's length is not a multiple of the dump interval: the same instants as run_demlab's frames."""
+    traj = read_lammps_dump(os.path.join(outdir, FILES["dump"]))
+    final = os.path.join(outdir, FILES["final"])
+    if os.path.exists(final):
+        last = read_lammps_dump(final)
+        if last["step"][-1] != traj["step"][-1]:
+            for k in ("step", "x", "v", "omega"):
+                traj[k] = np.concatenate([traj[k], last[k][-1:]])
+    return traj
+
+
 def lammps_available(lmp: str | None = None) -> str | None:
     """The lmp binary, or None (then comparisons are skipped, and say so)."""
     return shutil.which(lmp or os.environ.get("DEMLAB_LMP", "lmp"))
@@ -414,9 +443,9 @@ def run_lammps(outdir, *, lmp: str | None = None, ranks: int = 1, timeout: float
     exe = lammps_available(lmp)
     if exe is None:
         raise SceneError("lmp (LAMMPS) is not installed; fix: apt-get install -y lammps, or set DEMLAB_LMP")
-    dump = os.path.join(outdir, FILES["dump"])
-    if os.path.exists(dump):
-        os.unlink(dump)
+    for k in ("dump", "final"):
+        if os.path.exists(os.path.join(outdir, FILES[k])):
+            os.unlink(os.path.join(outdir, FILES[k]))
     cmd = [exe, "-in", FILES["input"], "-log", FILES["log"], "-nocite"]
     if ranks > 1:
         cmd = ["mpirun", "--allow-run-as-root", "--oversubscribe", "-np", str(ranks)] + cmd
@@ -445,9 +474,14 @@ def run_demlab(outdir, *, mode: str = "auto") -> dict:
         xs.append(s["x"].copy()); vs.append(s["v"].copy()); oms.append(s["omega"].copy())
         steps.append(sim.steps_done)
 
+    # sim.step, not sim.run: run's energy check counts the tangential dashpot's gamma_t v_t^2 dt as
+    # dissipated even while the contact slides (when the dashpot force is capped), so a sliding grain
+    # with gamma_t trips a false "energy grew" alarm; the comparison itself is the check here
     with Simulation(scene, dt=man["dt"], mode=mode) as sim:
         keep(sim)
-        sim.run(steps=man["steps"], callback=keep, every=man["dump_every"])
+        while sim.steps_done < man["steps"]:
+            sim.step(min(man["dump_every"], man["steps"] - sim.steps_done))
+            keep(sim)
         summ = sim.summary()
     return dict(step=np.array(steps), x=np.stack(xs), v=np.stack(vs), omega=np.stack(oms), r=scene.r.copy(),
                 wall_s=summ["wall_s"], particle_steps_per_s=summ["particle_steps_per_s"])
@@ -504,6 +538,10 @@ def measure(check: dict, traj: dict) -> float:
         return float(-(v[-1, 0] @ n) / (v[0, 0] @ n))
     if kind == "displacement":              # grain 0 along check["direction"]
         return float((x[-1, 0] - x[0, 0]) @ np.asarray(check["direction"], float))
+    if kind == "position":                  # grain 0's coordinate along check["direction"]
+        return float(x[-1, 0] @ np.asarray(check["direction"], float))
+    if kind == "velocity":                  # grain 0 along check["direction"]
+        return float(v[-1, 0] @ np.asarray(check["direction"], float))
     if kind == "omega":
         return float(om[-1, 0])
     if kind == "packing_fraction":
@@ -531,7 +569,7 @@ def compare(outdir, *, lmp: str | None = None, ranks: int = 1, verbose: bool = T
             print(f"{man['name']}: skipped, {reason}")
         return dict(rows=[], ok=None, skipped=reason)
     info = run_lammps(outdir, lmp=lmp, ranks=ranks)
-    lam = read_lammps_dump(os.path.join(outdir, FILES["dump"]))
+    lam = read_lammps_trajectory(outdir)
     dem = run_demlab(outdir)
     if len(lam["step"]) != len(dem["step"]) or np.any(lam["step"] != dem["step"]):
         raise SceneError(f"{outdir}: LAMMPS wrote frames at steps {lam['step'][:5]}..., demlab at {dem['step'][:5]}...")
@@ -654,6 +692,8 @@ def export_main(argv) -> int:
                     help="pair_style granular (default) or gran/hooke/history")
     ap.add_argument("--dump-every", type=int, default=None, help="steps between dump frames (default run.output_every)")
     a = ap.parse_args(argv)
+    if not os.path.exists(a.scene):
+        raise SceneError(f"{a.scene}: no such scene file; fix: give the path of a scene .toml")
     scene = Scene.from_toml(a.scene)
     paths = export_lammps(scene, a.outdir, pair=a.pair, dump_every=a.dump_every)
     man = _manifest(a.outdir)

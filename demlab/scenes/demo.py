@@ -61,10 +61,7 @@ def run_demo(out: str, n: int = 600, neck: float = 6.0, frames: int = 90, durati
     t_setup = time.perf_counter()
     paths = {"gif": os.path.join(out, "hourglass.gif"), "png": os.path.join(out, "hourglass.png"),
              "summary": os.path.join(out, "summary.json")}
-    view = bounds(scene)
-    # one colour scale for every frame: the speed after a free fall of one bulb height
-    vmax = float(np.sqrt(2 * 9.81 * 0.5 * (view[3] - view[1])))
-    style = dict(walls=scene.walls, bounds=view, color_by="speed", vmin=0.0, vmax=vmax, size=4.0, dpi=80)
+    style = gif_style(scene)
     # how long it should take: Beverloo with the silo's measured constants (tests/test_scenes.py)
     expected = float(duration) if duration is not None else expected_time(scene)
     limit = expected if duration is not None else 2.0 * expected
@@ -114,6 +111,14 @@ def run_demo(out: str, n: int = 600, neck: float = 6.0, frames: int = 90, durati
                             render=render_s, total=t_end - t_start))
     atomic_write_json(paths["summary"], info)
     return info
+
+
+def gif_style(scene) -> dict:
+    """How every GIF frame is drawn: the whole hourglass in view, one speed scale for all frames
+    (0 to the speed of a free fall through half a bulb, so the flow in the neck stands out)."""
+    view = bounds(scene)
+    vmax = float(np.sqrt(2 * 9.81 * 0.25 * (view[3] - view[1])))
+    return dict(walls=scene.walls, bounds=view, color_by="speed", vmin=0.0, vmax=vmax, size=4.0, dpi=80)
 
 
 def expected_time(scene) -> float:

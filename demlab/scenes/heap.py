@@ -1,14 +1,16 @@
-"""A heap and its angle of repose (angle de talus): a column of grains collapses on a rough floor.
+"""A heap and its angle of repose (angle de talus): grains poured onto a rough base.
 
-A column `width` wide and `height` tall (laid by the deposit packer) is released on a floor of
-fixed grains (a rough floor, so the heap cannot slide away on its base). It spreads into a heap
-whose flanks stand at the angle of repose. That angle grows with the friction between grains
-and, for disks, even more with rolling resistance: round grains roll, and without a resisting
-torque a pile of disks is a low, spread-out heap (about 20 degrees at mu = 0.5); a rolling
-resistance mu_roll of 0.1 brings it near the 30-35 degrees of real sand.
+A small silo (a hopper `hopper` wide, flat-bottomed, with an orifice) pours its grains from
+`drop` above a base of fixed grains (a rough floor, so the heap cannot slide on it) `base`
+long. The heap grows from the base; once its foot reaches the edges, the grains in excess roll
+off and the flanks stand at the angle of repose. Pouring keeps the heap quasi-static (a column
+that collapses all at once spreads much flatter, by its momentum).
 
-No walls: the scene compiles only the normal and tangential contact, gravity and, when
-mu_roll > 0, rolling resistance.
+The angle grows with the friction between grains and, for disks, even more with rolling
+resistance: round grains roll, and without a resisting torque a pile of disks stands low
+(about 20 degrees at mu = 0.5 in 2D DEM); a rolling resistance mu_roll of 0.1 brings it near
+the 30 degrees of real sand. The scene compiles normal and tangential contact, walls (the
+hopper), gravity and, only when mu_roll > 0, rolling resistance.
 """
 from __future__ import annotations
 
@@ -19,33 +21,49 @@ import numpy as np
 from ..errors import SceneError
 from ..packing import pack
 from ..scene import Scene
+from ..walls import Wall
 from ._common import RADIUS, grains_for, material, positive, run_settings
 
-FLOOR_R = 0.5        # radius of the fixed grains of the rough floor (touching, one diameter apart)
+FLOOR_R = 0.5        # radius of the fixed grains of the rough base
+# Base grains stand a hair apart: two fixed grains in contact have an infinite reduced mass,
+# which turns the dashpot into NaN in the engine; a gap of 1e-3 d lets no grain through.
+FLOOR_GAP = 1e-3
 
 
-def make_heap(mu: float = 0.5, mu_roll: float = 0.0, width: float = 10.0, height: float = 30.0,
-              floor: float | None = None, n: int | None = None, seed: int = 1, duration: float = 12.0) -> Scene:
-    """A column `width` x `height` (grain diameters) on a rough floor `floor` long (default: long enough
-    for the runout of a slippery pile); mu and mu_roll: friction and rolling resistance."""
-    width = positive(width, "heap width", "e.g. width = 10 (grain diameters)")
-    height = positive(height, "heap height", "e.g. height = 30")
-    if floor is None:
-        floor = width + 10.0 * height
-    floor = positive(floor, "heap floor", "a floor length longer than the heap's runout, e.g. 200")
-    if floor < width + 4.0:
-        raise SceneError(f"heap floor = {floor:g} is shorter than the column ({width:g}); fix: floor >= width + 4")
-    n = grains_for(width * height) if n is None else int(n)
-    top = FLOOR_R + 1e-9          # the column rests on the floor grains' tops
-    p = pack("deposit", n=n, radius=list(RADIUS), box=[-0.5 * width, top, 0.5 * width, top + 1.6 * height + 4.0],
+def make_heap(mu: float = 0.5, mu_roll: float = 0.0, base: float = 40.0, n: int = 400, hopper: float = 12.0,
+              orifice: float = 6.5, drop: float | None = None, seed: int = 1, duration: float = 25.0) -> Scene:
+    """n grains poured from a hopper `hopper` wide (orifice `orifice`) onto a rough base `base` long,
+    centred under it; the orifice is `drop` above the base (default: above a 40-degree heap)."""
+    base = positive(base, "heap base", "e.g. base = 36 (grain diameters)")
+    hopper = positive(hopper, "heap hopper", "e.g. hopper = 10")
+    orifice = positive(orifice, "heap orifice", "e.g. orifice = 6.5 (below ~5 the hopper clogs, sooner with rolling resistance)")
+    if orifice >= hopper - 2.0:
+        raise SceneError(f"heap orifice = {orifice:g} leaves no floor in a hopper {hopper:g} wide; fix: orifice < hopper - 2")
+    if drop is None:
+        drop = 0.5 * base * math.tan(math.radians(40.0)) + 3.0
+    drop = positive(drop, "heap drop", "the height of the orifice above the base, e.g. 18")
+    fill = n * 0.8 / (0.78 * hopper) * 1.6 + 4.0   # a packer box tall enough for n grains
+    y0 = drop + 2.0 * FLOOR_R                        # the hopper floor, above the base's top
+    p = pack("deposit", n=int(n), radius=list(RADIUS), box=[-0.5 * hopper, y0, 0.5 * hopper, y0 + fill],
              seed=int(seed))
-    k = int(math.floor(floor / (2 * FLOOR_R)))
-    xf = (np.arange(k) - 0.5 * (k - 1)) * 2 * FLOOR_R
-    floor_x = np.column_stack([xf, np.zeros(k)])
-    x = np.vstack([floor_x, p.x])
+    pitch = 2 * FLOOR_R + FLOOR_GAP
+    k = int(math.floor(base / pitch))
+    xf = (np.arange(k) - 0.5 * (k - 1)) * pitch
+    x = np.vstack([np.column_stack([xf, np.zeros(k)]), p.x])
     r = np.concatenate([np.full(k, FLOOR_R), p.r])
-    fixed = np.arange(k)
-    return Scene(x=x, r=r, fixed=fixed, contact=material(mu, mu_roll), run=run_settings(duration), name="heap")
+    L, R, a = -0.5 * hopper, 0.5 * hopper, 0.5 * orifice
+    walls = [Wall.segment((L, y0), (L, y0 + fill)), Wall.segment((R, y0), (R, y0 + fill)),
+             Wall.segment((L, y0), (-a, y0)), Wall.segment((a, y0), (R, y0))]
+    return Scene(x=x, r=r, fixed=np.arange(k), contact=material(mu, mu_roll), walls=walls,
+                 run=run_settings(duration), name="heap")
+
+
+def on_base(scene: Scene, x) -> np.ndarray:
+    """Mobile grains on the base: below the hopper and above the base, within its length."""
+    xf = scene.x[scene.fixed]
+    lo, hi = xf[:, 0].min() - FLOOR_R, xf[:, 0].max() + FLOOR_R
+    hop = min(w.a[1] for w in scene.walls) if scene.walls else np.inf
+    return ~scene.fixed & (x[:, 1] > 0.0) & (x[:, 1] < hop - 1.0) & (x[:, 0] >= lo) & (x[:, 0] <= hi)
 
 
 def settle(scene: Scene, max_time: float | None = None, check_every: float = 0.5, speed: float = 0.02,
@@ -63,8 +81,8 @@ def settle(scene: Scene, max_time: float | None = None, check_every: float = 0.5
         while sim.step_count < total:
             sim.run(steps=min(chunk, total - sim.step_count), every=chunk)
             st = sim.state()
-            on = ~scene.fixed & (st["x"][:, 1] > 0.0)
-            if np.max(np.hypot(*st["v"][on].T), initial=0.0) < speed:
+            moving = ~scene.fixed & (st["x"][:, 1] > -2.0)   # grains fallen off the base have left
+            if np.max(np.hypot(*st["v"][moving].T), initial=0.0) < speed:
                 settled = True
                 break
         st = sim.state()
@@ -77,11 +95,10 @@ def settle(scene: Scene, max_time: float | None = None, check_every: float = 0.5
             sim.close()
 
 
-def surface_profile(x, r, mobile, bin_width: float = 1.0):
+def surface_profile(x, r, keep, bin_width: float = 1.0):
     """The heap's free surface: for bins of `bin_width` along x, the top of the highest grain
-    (y + r). Returns bin centres and heights (bins with no grain left out)."""
+    among `keep` (y + r). Returns bin centres and heights (bins with no grain left out)."""
     x, r = np.asarray(x), np.asarray(r)
-    keep = mobile & (x[:, 1] > 0.0)
     xs, top = x[keep, 0], x[keep, 1] + r[keep]
     if xs.size == 0:
         raise SceneError("heap: no grain lies on the floor; fix: check the run (did the heap fall off the floor?)")
@@ -93,11 +110,12 @@ def surface_profile(x, r, mobile, bin_width: float = 1.0):
     return 0.5 * (edges[:-1] + edges[1:])[ok], h[ok]
 
 
-def repose_angle(x, r, mobile, lo: float = 0.15, hi: float = 0.85, floor_top: float = 2 * FLOOR_R) -> dict:
+def repose_angle(x, r, keep, lo: float = 0.15, hi: float = 0.85, floor_top: float = 2 * FLOOR_R) -> dict:
     """Angle of repose of a heap, in degrees: the slope of a straight line fitted to each flank of
     the surface profile where it stands between lo and hi of the heap's height above the floor
-    (the rounded peak and the thin, scattered foot left out). Returns left, right and mean."""
-    xc, h = surface_profile(x, r, mobile)
+    (the rounded peak and the thin, scattered foot left out). keep: the heap's grains (on_base).
+    Returns left, right and mean."""
+    xc, h = surface_profile(x, r, keep)
     h = h - floor_top
     peak = int(np.argmax(h))
     H = float(h[peak])

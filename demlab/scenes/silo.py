@@ -44,10 +44,10 @@ def make_silo(width: float = 16.0, height: float = 24.0, orifice: float = 6.0, n
                          f"fix: orifice < width - 2 (a grain diameter of floor on each side)")
     n = grains_for(width * height) if n is None else int(n)
     # the packer's box is taller than the fill so that n grains always fit; they settle to ~height
-    box = [0.0, 0.0, width, 1.6 * height + 4.0]
+    box = [0.0, 0.0, width, round(1.6 * height + 4.0, 6)]
     packing = dict(n=n, radius=list(RADIUS), box=box, seed=int(seed))
     if catch_depth is None:
-        catch_depth = 1.3 * n * MEAN_AREA / (0.75 * width) + 10.0
+        catch_depth = round(1.3 * n * MEAN_AREA / (0.75 * width) + 10.0, 1)
     catch_depth = positive(catch_depth, "silo catch_depth", "a depth below the orifice, e.g. 40")
     a, b = 0.5 * (width - orifice), 0.5 * (width + orifice)
     walls = [Wall.line((0.0, 0.0), (1.0, 0.0)), Wall.line((width, 0.0), (-1.0, 0.0)),
@@ -83,11 +83,14 @@ class Discharge:
     def rate(self, lo: float = 0.1, hi: float = 0.6) -> float:
         """Mass flow rate: slope of the discharged mass against t while between lo and hi of the
         grains have left (the start-up transient and the emptying tail left out)."""
-        frac = self.count / self.n
-        sel = (frac >= lo) & (frac <= hi)
+        return self.rate_between(lo * self.n, hi * self.n)
+
+    def rate_between(self, first: float, last: float) -> float:
+        """Mass flow rate while the `first`-th to the `last`-th grain leave (a least-squares slope)."""
+        sel = (self.count >= first) & (self.count <= last)
         if sel.sum() < 3:
-            raise SceneError(f"silo discharge: only {int(sel.sum())} records while {lo:.0%}..{hi:.0%} of the "
-                             f"grains left (clogged: {self.clogged}); fix: run longer, or record more often")
+            raise SceneError(f"silo discharge: only {int(sel.sum())} records while grains {first:.0f}..{last:.0f} "
+                             f"left (clogged: {self.clogged}); fix: run longer, or record more often")
         return float(np.polyfit(self.t[sel], self.mass[sel], 1)[0])
 
 

@@ -157,8 +157,7 @@ def check_deposit(ex):
     cases = [(6.0, 0.5, 0.5, "on the floor, far from the pile"),
              (0.0, 1.0, 3.0, "straight on top of a disk: y_j + r + r_j"),
              (1.2, 0.6, 1.0 + math.sqrt(1.6 ** 2 - 1.2 ** 2), "on the flank of a disk: y_j + sqrt((r + r_j)^2 - dx^2)"),
-             (2.2, 0.5, max(1.0 + math.sqrt(1.5 ** 2 - 2.2 ** 2) if 2.2 < 1.5 else 0.0,
-                            0.5 + math.sqrt(1.0 - 0.8 ** 2), 0.5), "on the flank of the smaller disk")]
+             (2.2, 0.5, 0.5 + math.sqrt(1.0 - 0.8 ** 2), "on the flank of the smaller disk")]
     for xc, r, want, what in cases:
         got = ex.drop_height(xc, r, xp, rp)
         if not (math.isfinite(got) and abs(got - want) < 1e-9):

@@ -1,0 +1,135 @@
+"""Graded stages of lesson 1. References: the exact solutions of free fall and of the harmonic
+oscillator, and the leapfrog's known order (2)."""
+import math
+
+import numpy as np
+
+from demlab.grading import Result, Stage, all_of, close
+
+G = 9.81
+
+
+def _free_fall_exact(x0, v0, g, t):
+    x = x0[None, :] + v0[None, :] * t[:, None]
+    x[:, 1] -= 0.5 * g * t ** 2
+    v = np.repeat(v0[None, :], len(t), 0)
+    v[:, 1] -= g * t
+    return x, v
+
+
+def check_free_fall(ex):
+    x0, v0, dt, n = np.array([0.0, 10.0]), np.array([1.5, 2.0]), 0.05, 40
+    t, x, v = ex.leapfrog(x0, v0, lambda x: np.array([0.0, -G]), dt, n)
+    t, x, v = np.asarray(t, float), np.asarray(x, float), np.asarray(v, float)
+    if x.shape != (n + 1, 2) or v.shape != (n + 1, 2) or t.shape != (n + 1,):
+        return Result(False, f"leapfrog returned shapes t {t.shape}, x {x.shape}, v {v.shape}; expected "
+                             f"({n + 1},), ({n + 1}, 2), ({n + 1}, 2): one row per whole step, the initial state included")
+    xe, ve = _free_fall_exact(x0, v0, G, dt * np.arange(n + 1))
+    k = int(np.argmax(np.abs(x - xe).max(1)))
+    ex_ = float(np.abs(x - xe).max())
+    if not np.isfinite(x).all() or ex_ > 1e-9 * 30:
+        return Result(False, f"height at t = {k * dt:.2f} is {x[k, 1]:.6g}, exact {xe[k, 1]:.6g}: leapfrog is exact "
+                             f"in free fall (constant acceleration) when it starts with the half step "
+                             f"v_1/2 = v0 + a0 dt/2; did you start from v0, or drift before the first kick?")
+    ev = float(np.abs(v - ve).max())
+    if not np.isfinite(v).all() or ev > 1e-9 * 30:
+        k = int(np.argmax(np.abs(v - ve).max(1)))
+        return Result(False, f"vertical velocity at t = {k * dt:.2f} is {v[k, 1]:.6g}, exact {ve[k, 1]:.6g}: the "
+                             f"positions are right, so check the whole-step velocity v_k = v_(k-1/2) + a_k dt/2 "
+                             f"(not the half-step velocity itself)")
+    return Result(True, f"free fall exact at every whole step (largest error {max(ex_, ev):.1e})")
+
+
+def _oscillator_errors(ex, dts, omega=2 * math.pi, t_end=5.3):
+    ex_err, ev_err = [], []
+    for dt in dts:
+        n = int(round(t_end / dt))
+        t, x, v = ex.leapfrog(1.0, 0.0, lambda x: -omega ** 2 * x, dt, n)
+        x, v = np.asarray(x, float).reshape(-1), np.asarray(v, float).reshape(-1)
+        ex_err.append(abs(x[-1] - math.cos(omega * n * dt)))
+        ev_err.append(abs(v[-1] + omega * math.sin(omega * n * dt)) / omega)
+    return np.array(ex_err), np.array(ev_err)
+
+
+def check_spring_order(ex):
+    dts = [0.02, 0.01, 0.005]
+    ex_err, ev_err = _oscillator_errors(ex, dts)
+    if not (np.isfinite(ex_err).all() and np.isfinite(ev_err).all()):
+        return Result(False, f"the spring x'' = -omega^2 x gave a non-finite position or velocity", float("nan"))
+    px = math.log2(ex_err[1] / ex_err[2]) if ex_err[2] > 0 else float("inf")
+    pv = math.log2(ev_err[1] / ev_err[2]) if ev_err[2] > 0 else float("inf")
+    return all_of(
+        close(px, 2.0, abs_=0.15, what="observed order of the position error (dt = 0.01 -> 0.005)",
+              hint="leapfrog is second order: halving dt must divide the error by 4. Explicit Euler and "
+                   "a leapfrog without the half-step start are first order (error / 2)"),
+        close(pv, 2.0, abs_=0.15, what="observed order of the whole-step velocity error",
+              hint="the positions converge but the velocities do not: report v_k = v_(k-1/2) + a_k dt/2"),
+        close(ex_err[2], 0.0, abs_=5e-3, what="position error at t = 5.3 periods with dt = T/200",
+              hint="second order, but too large an error: is the kick a_k dt (a full step) and the start "
+                   "a half step?"))
+
+
+def _resting_spring(ex, steps_per_period, periods=5.25):
+    """A disk resting on the floor: it oscillates on its contact spring without leaving it."""
+    from demlab import Contact, Run, Scene, Simulation, Wall
+    r, g, omega = 0.5, 10.0, 40.0
+    m = math.pi * r ** 2
+    kn = omega ** 2 * m
+    y_eq = r - g / omega ** 2
+    amp = 0.5 * g / omega ** 2
+    T = 2 * math.pi / omega
+    dt = T / steps_per_period
+    scene = Scene(x=[[0.0, y_eq + amp]], r=[r], contact=Contact(kn=kn), walls=[Wall.line((0.0, 0.0), (0.0, 1.0))],
+                  run=Run(gravity=(0.0, -g), dt=dt))
+    with Simulation(scene, integrator=ex.Leapfrog()) as sim:
+        n = int(round(steps_per_period * periods))
+        sim.step(n)
+        y = float(sim.state()["x"][0, 1])
+    return abs(y - (y_eq + amp * math.cos(omega * n * dt))) / amp
+
+
+def check_engine_free_fall(ex):
+    from demlab import Run, Scene, Simulation
+    x0, v0, dt = np.array([0.0, 10.0]), np.array([1.5, 2.0]), 0.01
+    scene = Scene(x=[x0], r=[1.0], v=[v0], run=Run(gravity=(0.0, -G), dt=dt))
+    with Simulation(scene, integrator=ex.Leapfrog()) as sim:
+        got_x, got_v = [], []
+        for _ in range(4):
+            sim.step(50)
+            s = sim.state()
+            got_x.append(s["x"][0])
+            got_v.append(s["v"][0])
+    xe, ve = _free_fall_exact(x0, v0, G, dt * 50 * np.arange(1, 5))
+    err = max(float(np.abs(np.array(got_x) - xe).max()), float(np.abs(np.array(got_v) - ve).max()))
+    if not math.isfinite(err) or err > 1e-9 * 20:
+        return Result(False, f"after 200 steps of free fall the grain is at {got_x[-1][1]:.6g} (exact {xe[-1][1]:.6g}) "
+                             f"with vertical velocity {got_v[-1][1]:.6g} (exact {ve[-1][1]:.6g}): in drift, move by "
+                             f"v dt with the half-step velocity; in kick, add acc dt to it", float(err))
+    return Result(True, f"the engine with your integrator is exact in free fall (error {err:.1e})", err)
+
+
+def check_engine_spring(ex):
+    e1, e2 = _resting_spring(ex, 20), _resting_spring(ex, 40)
+    if not (math.isfinite(e1) and math.isfinite(e2)):
+        return Result(False, "the grain resting on its contact spring ended at a non-finite position", float("nan"))
+    p = math.log2(e1 / e2) if e2 > 0 else float("inf")
+    return all_of(
+        close(p, 2.0, abs_=0.2, what="observed order (dt = T/20 -> T/40) of a grain oscillating on its contact",
+              hint="halving dt must divide the error by 4 with leapfrog: is dx the half-step velocity times dt, "
+                   "and does kick add a full acc dt?"),
+        close(e2, 0.0, abs_=0.05, what="error / amplitude after 5.25 periods at dt = T/40",
+              hint="is the grain moved once per step, by e.dx[i] = v dt?"))
+
+
+STAGES = [
+    Stage("free fall", 2, check_free_fall, time_limit=30),
+    Stage("spring: second order", 3, check_spring_order, time_limit=30),
+    Stage("engine: free fall", 2, check_engine_free_fall, time_limit=90),
+    Stage("engine: spring", 3, check_engine_spring, time_limit=90),
+]
+
+WRONG = {
+    "no_half_step.py": ["free fall", "spring: second order"],
+    "half_step_velocity.py": ["free fall", "spring: second order"],
+    "engine_euler.py": ["engine: free fall", "engine: spring"],
+}

@@ -1,0 +1,343 @@
+"""Ready scenes measured against the physics they show, not only drawn.
+
+References from outside the code: Beverloo's law in 2D, W = C rho sqrt(g) (D - k d)^(3/2)
+(Beverloo, Leniger & van de Velde 1961; 2D: Mankoc et al. 2007, k ~ 1-2); the flow rate does
+not depend on the fill height above about the silo width (Janssen screening); clogging is
+frequent at orifices of a few diameters (To, Lai & Pak 2001; Zuriguel et al. 2005); the angle
+of repose rises with friction and with rolling resistance (Zhou et al. 2002); the normal forces
+of a jammed packing have an exponential tail above the mean, P(f > x <f>) ~ exp(-beta x) with
+beta ~ 1.4 in 2D (Radjai et al. 1996). The slow tests (marked) run a few hundred grains each.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from demlab import Scene, Simulation
+from demlab.errors import SceneError
+from demlab.render import GifWriter, force_chains_rgb, frame_rgb
+from demlab.scenes import SCENES, load, make, toml_path
+from demlab.scenes import avalanche, compression, conveyor, heap, hourglass, silo
+from demlab.scenes._common import run_frames
+
+WHITE = np.array([255, 255, 255])
+
+
+# --------------------------------------------------------------------------------------------
+# Scene files and factories
+
+def _walls_rows(scene):
+    return np.array([w.as_row() for w in scene.walls]).reshape(len(scene.walls), -1)
+
+
+@pytest.mark.parametrize("name", SCENES)
+def test_scene_file_loads_to_the_factory_scene(name):
+    assert os.path.exists(toml_path(name)), f"{name}.toml missing: python -m demlab.scenes.write {name}"
+    a, b = make(name), load(name)
+    assert a.n == b.n
+    np.testing.assert_allclose(b.x, a.x, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(b.r, a.r, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(b.fixed, a.fixed)
+    np.testing.assert_allclose(b.v, a.v)
+    np.testing.assert_allclose(_walls_rows(b), _walls_rows(a))
+    assert dataclasses.asdict(b.contact) == dataclasses.asdict(a.contact)
+    assert dataclasses.asdict(b.run) == dataclasses.asdict(a.run)
+
+
+def test_unknown_scene_and_bad_parameters_name_the_field():
+    with pytest.raises(SceneError, match="unknown.*hourglass"):
+        make("sandcastle")
+    with pytest.raises(SceneError, match="orifice.*fix"):
+        silo.make_silo(width=10.0, orifice=9.5)
+    with pytest.raises(SceneError, match="neck"):
+        hourglass.make_hourglass(neck=-1.0)
+    with pytest.raises(SceneError, match="angle"):
+        avalanche.make_avalanche(angle=95.0)
+    with pytest.raises(SceneError, match="fraction"):
+        compression.make_compressed_box(fraction=0.7)
+
+
+def test_packed_scenes_do_not_overlap_and_rough_beds_are_fixed():
+    for name in SCENES:
+        s = make(name)
+        s.validate()                       # overlaps and wall crossings raise
+    rough = make("avalanche_rough")
+    assert rough.fixed.sum() > 30 and not make("avalanche_smooth").fixed.any()
+    assert np.allclose(rough.r[rough.fixed], avalanche.BED_R)
+
+
+# which physics each scene compiles: only what it uses
+PHYSICS = {
+    "silo": ["normal", "tangential", "walls", "gravity"],
+    "compressed_box": ["normal", "tangential", "walls"],
+    "heap_rolling": ["normal", "tangential", "rolling", "walls", "gravity"],
+}
+
+
+@pytest.mark.parametrize("which", sorted(PHYSICS))
+def test_each_scene_compiles_only_the_physics_it_uses(which):
+    scene = heap.make_heap(mu_roll=0.1, n=40) if which == "heap_rolling" else \
+        silo.make_silo(width=8.0, height=6.0, orifice=3.0) if which == "silo" else \
+        compression.make_compressed_box(n=60)
+    with Simulation(scene) as sim:
+        assert sorted(sim.summary()["physics"]) == sorted(PHYSICS[which])
+
+
+# --------------------------------------------------------------------------------------------
+# Pictures with real content
+
+def _pixel(img, xy):
+    col, row = img.to_pixel(xy)[0]
+    return img.rgb[int(row), int(col)].astype(int)
+
+
+def test_hourglass_picture_has_grains_in_the_upper_bulb_only():
+    s = hourglass.make_hourglass(n=200)
+    img = frame_rgb(s.x, s.r, walls=s.walls, color_by="none", bounds=hourglass.bounds(s), size=4, dpi=80)
+    assert img.rgb.std() > 10, "blank picture"
+    # every grain centre is painted (not background)
+    painted = [np.abs(_pixel(img, c) - WHITE).sum() > 60 for c in s.x]
+    assert np.mean(painted) > 0.97
+    # the lower bulb is empty at t = 0: white well away from its walls
+    for xy in [(0.0, -20.0), (-5.0, -28.0), (5.0, -12.0)]:
+        assert np.array_equal(_pixel(img, xy), WHITE), f"something drawn in the empty lower bulb at {xy}"
+
+
+def test_force_chain_picture_darkest_where_the_force_is_largest():
+    s = compression.make_compressed_box(n=60)
+    x = s.x[:3].copy()
+    x[:, 1] = 5.0
+    x[:, 0] = [2.0, 3.0, 4.0]
+    pairs = np.array([[0, 1], [1, 2]])
+    img = force_chains_rgb(x, np.full(3, 0.5), pairs, np.array([10.0, 1.0]), bounds=(0, 3, 6, 7), size=3, dpi=80)
+    strong = _pixel(img, (2.5, 5.0)).sum()
+    weak = _pixel(img, (3.5, 5.0)).sum()
+    assert strong < weak - 60, "the strong chain should be drawn darker than the weak one"
+
+
+# --------------------------------------------------------------------------------------------
+# Silo: Beverloo, fill height, clogging
+
+BEVERLOO_D = (5.0, 6.0, 8.0, 10.0, 12.0, 14.0)
+
+
+@pytest.fixture(scope="module")
+def beverloo_runs():
+    """A 32-wide silo filled to 32, emptied half way through six orifices."""
+    runs = {}
+    for D in BEVERLOO_D:
+        s = silo.make_silo(width=32.0, height=32.0, orifice=D, duration=40.0)
+        runs[D] = silo.discharge(s, stop_fraction=0.5)
+    return runs
+
+
+@pytest.mark.slow
+def test_silo_discharge_follows_beverloo_with_exponent_three_halves(beverloo_runs):
+    assert not any(d.clogged for d in beverloo_runs.values()), "wide orifices must not clog"
+    D = np.array(BEVERLOO_D)
+    W = np.array([beverloo_runs[x].rate(0.08, 0.48) for x in BEVERLOO_D])
+    assert np.all(np.diff(W) > 0), f"rate must grow with the orifice: {W}"
+    fit = silo.beverloo_fit(D, W, d=1.0, g=9.81, rho=1.0)
+    print("Beverloo fit:", json.dumps(fit))
+    assert abs(fit["exponent"] - 1.5) <= 0.3, fit
+    assert 0.5 <= fit["k_32"] <= 3.0, fit          # the empty annulus, about 1.5 d in 2D
+    assert fit["rms_log_residual"] < 0.08, fit
+    # a pure D^(3/2) (no empty annulus, k = 0) fits worse than Beverloo's shifted law
+    assert fit["rms_log_residual"] < np.std(np.log(W) - 1.5 * np.log(D))
+
+
+@pytest.mark.slow
+def test_silo_rate_does_not_depend_on_fill_height_above_the_width():
+    width, D = 12.0, 5.0
+    rates = {}
+    for H in (24.0, 48.0):
+        s = silo.make_silo(width=width, height=H, orifice=D, duration=30.0)
+        out = silo.discharge(s, stop_fraction=1.0, duration=12.0)
+        assert not out.clogged
+        # the same grains leave in both: the first 15 to 130, while the shallower fill is still
+        # above the silo width (130 grains lower a 12-wide fill by ~11)
+        rates[H] = out.rate_between(15, 130)
+    print("rates by fill height:", rates)
+    assert abs(rates[48.0] - rates[24.0]) / rates[24.0] < 0.15, rates
+
+
+@pytest.mark.slow
+def test_silo_clogs_often_at_a_few_diameters():
+    clogs = []
+    for seed in range(1, 5):
+        s = silo.make_silo(width=10.0, height=14.0, orifice=3.0, seed=seed, duration=12.0)
+        out = silo.discharge(s, clog_after=1.5)
+        clogs.append(out.clogged)
+        if out.clogged:
+            assert out.count[-1] < s.n, "a clog leaves grains in the silo"
+    assert sum(clogs) >= 3, f"at D = 3 d most runs should clog: {clogs}"
+
+
+@pytest.mark.slow
+def test_a_clog_is_an_arch_of_loaded_grains_over_the_orifice():
+    s = silo.make_silo(width=10.0, height=14.0, orifice=3.0, seed=1, duration=12.0)
+    with Simulation(s) as sim:
+        out = silo.discharge(s, clog_after=1.5, sim=sim)
+        assert out.clogged
+        st, ct = sim.state(), sim.contacts()
+    arch = silo.arch_grains(s, st, ct)
+    left, right = silo.orifice_of(s)
+    assert len(arch) >= 3
+    xs = st["x"][arch, 0]
+    assert xs.min() < left + 1.0 and xs.max() > right - 1.0, "the arch spans the orifice"
+    # the grains right over the orifice are at rest: the flow has stopped
+    over = (st["x"][:, 0] > left) & (st["x"][:, 0] < right) & (st["x"][:, 1] > 0) & (st["x"][:, 1] < 3)
+    assert np.all(np.hypot(*st["v"][over].T) < 0.05)
+
+
+# --------------------------------------------------------------------------------------------
+# Heap: angle of repose
+
+@pytest.mark.slow
+def test_angle_of_repose_rises_with_friction_and_rolling_resistance():
+    angles = {}
+    for key, (mu, mu_roll) in {"mu0.1": (0.1, 0.0), "mu0.5": (0.5, 0.0), "mu0.5+roll": (0.5, 0.15)}.items():
+        s = heap.make_heap(mu=mu, mu_roll=mu_roll)
+        st = heap.settle(s, max_time=30.0)
+        left_in_hopper = int(np.sum(~s.fixed & (st["x"][:, 1] > min(w.a[1] for w in s.walls))))
+        assert left_in_hopper < 0.25 * np.sum(~s.fixed), f"{key}: the hopper clogged"
+        angles[key] = heap.repose_angle(st["x"], s.r, heap.on_base(s, st["x"]))["mean"]
+    print("repose angles (degrees):", angles)
+    assert angles["mu0.1"] + 3.0 < angles["mu0.5"] < angles["mu0.5+roll"] - 3.0, angles
+    # published 2D DEM ranges: frictional disks ~15-25, with rolling resistance ~25-40
+    assert 10.0 < angles["mu0.5"] < 30.0 and 20.0 < angles["mu0.5+roll"] < 45.0, angles
+
+
+def test_repose_angle_of_a_known_triangle():
+    # grains stacked along two flanks at 30 degrees: the measure must give 30
+    xs = np.arange(-20.0, 20.01, 0.5)
+    tops = np.tan(np.radians(30.0)) * (20.0 - np.abs(xs))
+    x = np.column_stack([xs, tops + 1.0 - 0.25])
+    r = np.full(len(xs), 0.25)
+    a = heap.repose_angle(x, r, np.ones(len(xs), bool))
+    assert a["left"] == pytest.approx(30.0, abs=0.5) and a["right"] == pytest.approx(30.0, abs=0.5)
+
+
+# --------------------------------------------------------------------------------------------
+# Compressed box: force chains and their exponential tail
+
+@pytest.mark.slow
+def test_compressed_box_forces_have_an_exponential_tail(tmp_path):
+    s = compression.make_compressed_box()
+    st = compression.compress(s)
+    assert 0.75 < st["fraction"] < 0.86, st["fraction"]       # jammed frictional disks
+    c = st["contacts"]
+    assert len(c["fn"]) > 1.4 * s.n
+    tail = compression.force_tail(c["fn"])
+    print("force tail:", tail)
+    assert tail["r2"] > 0.97, tail                    # log P linear in f/<f>: exponential
+    assert tail["r2"] > tail["r2_power_law"], tail    # and not a power law
+    assert 0.8 < tail["beta"] < 2.5, tail             # Radjai et al.: ~1.4
+    img = force_chains_rgb(st["x"], s.r, c["pairs"], np.maximum(c["fn"], 0.0), walls=st["walls"], size=4, dpi=80)
+    strongest = c["pairs"][np.argmax(c["fn"])]
+    mid = st["x"][strongest].mean(axis=0)
+    assert _pixel(img, mid).sum() < 200, "the strongest chain is drawn dark where the contact is"
+
+
+def test_force_tail_tells_exponential_from_gaussian():
+    rng = np.random.default_rng(3)
+    exp_tail = compression.force_tail(rng.exponential(1.0, 4000))
+    assert exp_tail["beta"] == pytest.approx(1.0, rel=0.15) and exp_tail["r2"] > 0.99
+    gauss = compression.force_tail(np.abs(rng.normal(1.0, 0.3, 4000)))
+    assert gauss["r2"] < 0.97       # a Gaussian's log-survival bends down: not log-linear
+
+
+# --------------------------------------------------------------------------------------------
+# Avalanche, conveyor, drum
+
+@pytest.mark.slow
+def test_avalanche_travels_less_on_a_rough_slope():
+    travelled = {}
+    for rough in (False, True):
+        s = avalanche.make_avalanche(rough=rough)
+        with Simulation(s) as sim:
+            rec = run_frames(sim, 4.0, 8)
+            bed = sim.state()["x"][s.fixed]
+        if rough:
+            np.testing.assert_array_equal(bed, s.x[s.fixed])   # the bed did not move
+        tr = avalanche.travel(s, rec.arrays()["x"])
+        travelled[rough] = tr["centroid"][-1] - tr["centroid"][0]
+    print("centroid travel:", travelled)
+    assert travelled[True] < 0.85 * travelled[False], travelled
+    # no faster than frictionless sliding from rest: x <= g sin(th) cos(th) t^2 / 2
+    th = math.radians(30.0)
+    assert travelled[False] < 0.5 * 9.81 * math.sin(th) * math.cos(th) * 4.0 ** 2
+
+
+@pytest.mark.slow
+def test_conveyor_carries_the_grains_at_the_belt_speed():
+    s = conveyor.make_conveyor(speed=2.0)
+    with Simulation(s) as sim:
+        sim.run(duration=4.0)
+        st = sim.state()
+    vx = st["v"][:, 0]
+    assert np.mean(vx) == pytest.approx(2.0, rel=0.03)      # dragged up to the belt by friction
+    assert np.std(vx) < 0.1 and np.all(np.abs(st["v"][:, 1]) < 0.1)
+
+
+@pytest.mark.slow
+def test_drum_circulates_and_sends_the_large_grains_to_the_foot():
+    s = conveyor.make_drum()
+    before = conveyor.segregation(s.x, s.r)
+    with Simulation(s) as sim:
+        sim.run(duration=30.0)
+        st = sim.state()
+    x, v = st["x"], st["v"]
+    low = x[:, 1] < np.percentile(x[:, 1], 20)
+    assert np.mean(v[low, 0]) > 0.5 * 3.0, "the bottom rides with the belt"
+    surface = np.zeros(s.n, bool)
+    bins = np.digitize(x[:, 0], np.arange(0, 31, 2.0))
+    for b in np.unique(bins):
+        idx = np.flatnonzero(bins == b)
+        surface[idx[np.argsort(x[idx, 1])[-2:]]] = True
+    assert np.mean(v[surface, 0]) < 0.0, "the free surface avalanches back"
+    after = conveyor.segregation(x, s.r)
+    print("segregation (large minus small, in d):", before, "->", after)
+    # the large grains ride the surface down to the foot of the slope, far from the belt's end wall
+    assert after["dx"] < before["dx"] - 3.0, (before, after)
+
+
+# --------------------------------------------------------------------------------------------
+# The demo
+
+@pytest.mark.slow
+def test_demo_writes_gif_png_and_summary(tmp_path, capsys):
+    from demlab.scenes import demo
+    rc = demo.main(["--out", str(tmp_path), "--n", "150", "--frames", "12"])
+    assert rc == 0
+    printed = capsys.readouterr().out
+    for f in ("hourglass.gif", "hourglass.png", "summary.json"):
+        assert str(tmp_path / f) in printed
+    info = json.loads((tmp_path / "summary.json").read_text())
+    assert info["n"] == 150 and info["engine"]["physics"] == ["normal", "tangential", "walls", "gravity"]
+    assert info["passed"]["count"][-1] == 150, "every grain passed the neck"
+    assert info["flow"]["grains_per_time"] > 0
+    gif = Image.open(tmp_path / "hourglass.gif")
+    assert gif.n_frames >= 5
+    gif.seek(0)
+    first = np.asarray(gif.convert("RGB")).astype(int)
+    gif.seek(gif.n_frames - 1)
+    last = np.asarray(gif.convert("RGB")).astype(int)
+    # the first frame is the packing: grains at their centres, the lower bulb empty; at the end
+    # the grains lie in the lower bulb and the upper one is empty
+    s = hourglass.make_hourglass(n=150)
+    layout = frame_rgb(s.x, s.r, v=np.zeros_like(s.x), t=0.0, **demo.gif_style(s))
+    assert layout.rgb.shape == first.shape
+    at = lambda rgb, xy: rgb[tuple(np.round(layout.to_pixel(xy)[0][::-1]).astype(int))]
+    assert np.mean([np.abs(at(first, c) - WHITE).sum() > 60 for c in s.x]) > 0.95
+    for xy in [(0.0, -30.0), (-6.0, -25.0), (6.0, -25.0)]:
+        assert np.array_equal(at(first, xy), WHITE) and not np.array_equal(at(last, xy), WHITE), xy
+    assert np.array_equal(at(last, (0.0, 4.0)), WHITE), "the upper bulb has emptied"
+    png = np.asarray(Image.open(tmp_path / "hourglass.png").convert("RGB")).astype(int)
+    assert png.std() > 10
