@@ -224,6 +224,13 @@ class Engine:
                     self.fault(TUNNEL, i, -1, ti.sqrt(step2) / self.r[i])
                 if not (ti.abs(self.x[i][0]) < 1e300 and ti.abs(self.x[i][1]) < 1e300):
                     self.fault(NAN, i, -1, 0.0)
+        if ti.static(self.cfg.walls):
+            # walls move with the grains, to time k (the host may change a velocity between steps)
+            for w in range(self.st[Engine.NW]):
+                if self.go() and self.st[Engine.PRIME] == 0 and self.st[Engine.STAGE] == 0:
+                    self.wall_p[w] += self.wall_v[w] * dt
+                    if self.wall_kind[w] == 1:
+                        self.wall_q[w] += self.wall_v[w] * dt
 
     @ti.func
     def decide_rebuild(self, inline_rebuild: ti.template()):
@@ -246,21 +253,12 @@ class Engine:
 
     @ti.func
     def end_step(self):
-        prime = self.st[Engine.PRIME]
         if self.go():
             self.st[Engine.STAGE] = 0
-            if prime == 1:
+            if self.st[Engine.PRIME] == 1:
                 self.st[Engine.PRIME] = 0
             else:
                 self.st[Engine.STEP] += 1
-        if ti.static(self.cfg.walls):
-            # walls move with their velocity (which the host may change between steps: a servo)
-            for w in range(self.st[Engine.NW]):
-                if self.go() and prime == 0:
-                    dt = ti.cast(self.sf[Engine.DT], self.fp)
-                    self.wall_p[w] += self.wall_v[w] * dt
-                    if self.wall_kind[w] == 1:
-                        self.wall_q[w] += self.wall_v[w] * dt
 
     @ti.func
     def m_eff(self, i, j):
@@ -283,16 +281,26 @@ class Engine:
             gt = dmp.gamma(self.cfg.tdamping, p[Engine.CT], m_eff, p[Engine.KT])
             ft, ht_new = self.law.tangential.update(ht, du, vt, fn,
                                                     p[Engine.KT], gt, p[Engine.MU])
-            slip = du - (ht_new - ht)
-            diss += gt * vt * vt * dt + ti.abs((ft + gt * vt) * slip)
+            # work of F_t on the step minus what the spring stored; F_t taken at mid-step for its
+            # elastic part so that a sticking spring dissipates nothing
+            diss += -(ft + 0.5 * p[Engine.KT] * (ht_new - ht)) * du - 0.5 * p[Engine.KT] * (ht_new * ht_new - ht * ht)
         if ti.static(self.cfg.rolling):
-            kr = p[Engine.KR]
-            if kr < 0:
-                kr = (p[Engine.KT] if ti.static(self.cfg.friction) else p[Engine.KN]) * r_eff * r_eff
+            kr = self.k_roll(r_eff)
             mr, hr_new = self.law.rolling.update(hr, dth, fn, kr,
                                                  p[Engine.MUR], r_eff)
-            diss += ti.abs(mr * (dth - (hr_new - hr)))
+            diss += -(mr + 0.5 * kr * (hr_new - hr)) * dth - 0.5 * kr * (hr_new * hr_new - hr * hr)
         return fn, ft, mr, ht_new, hr_new, diss
+
+    @ti.func
+    def k_roll(self, r_eff):
+        kr = self.prm[Engine.KR]
+        if kr < 0:
+            kr = (self.prm[Engine.KT] if ti.static(self.cfg.friction) else self.prm[Engine.KN]) * r_eff * r_eff
+        return kr
+
+    @ti.func
+    def released_roll(self, theta, r_eff):
+        return 0.5 * self.k_roll(r_eff) * theta * theta
 
     @ti.func
     def pair_forces(self):
@@ -335,13 +343,16 @@ class Engine:
                     self.pf[q] = ti.Vector([0.0, 0.0])
                     self.pft[q] = 0.0
                     self.pfn[q] = 0.0
+                    released = 0.0      # what the reset springs held is lost with the contact
                     if ti.static(self.cfg.friction):
+                        released += 0.5 * self.prm[Engine.KT] * self.pair_dt[q] ** 2
                         self.pair_dt[q] = 0.0      # the spring is reset when the contact opens
                     if ti.static(self.cfg.rolling):
+                        released += self.released_roll(self.pair_dr[q], self.r[i] * self.r[j] / (self.r[i] + self.r[j]))
                         self.pair_dr[q] = 0.0
                         self.pmr[q] = 0.0
                     if ti.static(self.cfg.energy):
-                        self.pdiss[q] = 0.0
+                        self.pdiss[q] = released
 
     @ti.func
     def wall_contact(self, i, w):
@@ -393,8 +404,10 @@ class Engine:
         elif self.wfn[k] != 0.0:      # the contact just opened: reset its springs (once)
             self.wfn[k] = 0.0
             if ti.static(self.cfg.friction):
+                diss += 0.5 * self.prm[Engine.KT] * self.wdt[k] ** 2
                 self.wdt[k] = 0.0
             if ti.static(self.cfg.rolling):
+                diss += self.released_roll(self.wdr[k], ri)
                 self.wdr[k] = 0.0
         return f, tq, diss, work
 

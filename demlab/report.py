@@ -99,13 +99,14 @@ def size_ratio_bed(ratio=20, r_big=0.5, rows=3, width=4.0, contact=None):
                  run=Run(gravity=(0.0, -G), check_dt=False))
 
 
-def slope_rest(angle_deg=20.0, mu=0.5):
-    """A disk at rest on a floor, gravity tilted by `angle_deg` (a slope below the friction
-    angle), friction and normal damping: it must stay put (no creep)."""
+def slope_rest(angle_deg=10.0, mu=0.5, mu_roll=0.3):
+    """A disk at rest on a floor with gravity tilted by `angle_deg`: friction and rolling resistance
+    hold it (mu >= tan(angle), mu_roll >= tan(angle); without rolling resistance a disk rolls down
+    any slope), normal damping e = 0.5. It must stay put: no creep of the incremental springs."""
     a = math.radians(angle_deg)
     g = (G * math.sin(a), -G * math.cos(a))
     kn = 1e5
-    c = Contact(kn=kn, restitution=0.5, kt=2.0 / 7.0 * kn, mu=mu)
+    c = Contact(kn=kn, restitution=0.5, kt=2.0 / 7.0 * kn, mu=mu, mu_roll=mu_roll)
     return stack(1, contact=c, squeeze=1.0, gravity=g)
 
 
@@ -154,7 +155,7 @@ CAMPAIGN = [
     CampaignCase("dense", "compressed hexagonal crystal held by fixed grains, 6 contacts per grain", hex_box, steps=3000),
     CampaignCase("impact", "grain hitting a floor at v = 0.4 r omega_n (tunnelling guard)", impact, steps=300),
     CampaignCase("undamped_long", "stack, no damping, 10^6 steps", lambda: stack(2), long_steps=1_000_000, slow=True),
-    CampaignCase("resting_long", "grain on a 20 deg slope, mu = 0.5, e = 0.5, 10^6 steps", slope_rest,
+    CampaignCase("resting_long", "grain at rest on a 10 deg slope (mu = 0.5, mu_roll = 0.3, e = 0.5), 10^6 steps", slope_rest,
                  long_steps=1_000_000, slow=True),
 ]
 
@@ -418,3 +419,434 @@ def campaign_markdown(results) -> str:
             lines.append(f"| {res.name} | {d['long_steps']:,} | {d['long_wall_s']:.2f} | {d['energy_drift']:.2e} | "
                          f"{d['position_drift']:.2e} |")
     return "\n".join(lines)
+
+
+def broadphase_cost(scene, skin=None):
+    """Pair candidates each broad phase tests for a scene (numpy, from the definitions in
+    demlab/broadphase): grid = grains in the 3 x 3 cells of side 2 r_max + skin around each grain;
+    sap = pairs whose x intervals [x - r - skin/2, x + r + skin/2] overlap; and the pairs within
+    reach (r_i + r_j + skin), which every broad phase must return."""
+    from .broadphase import pairs_brute_numpy
+    x, r = scene.x, scene.r
+    skin = scene.skin() if skin is None else skin
+    h = 2.0 * float(r.max()) + skin
+    cells = np.floor(x / h).astype(np.int64)
+    from collections import Counter
+    count = Counter(map(tuple, cells))
+    grid = sum(count.get((cx + ox, cy + oy), 0) for cx, cy in cells for ox in (-1, 0, 1) for oy in (-1, 0, 1))
+    grid = (grid - len(r)) // 2                    # each pair seen from both grains, self excluded
+    lo, hi = x[:, 0] - r - skin / 2, x[:, 0] + r + skin / 2
+    order = np.argsort(lo)
+    ends = np.searchsorted(lo[order], hi[order], side="right")
+    sap = int(np.sum(ends - np.arange(len(r)) - 1))
+    return dict(grid=int(grid), sap=sap, pairs=int(len(pairs_brute_numpy(x, r, skin))), brute=len(r) * (len(r) - 1) // 2)
+
+
+# ====================================================================== error against run time
+
+@dataclass
+class Record:
+    case: str
+    integrator: str
+    broadphase: str
+    precision: str
+    dt: float
+    error: float
+    wall_s: float
+    steps: int
+    setting: str = ""
+    grains: int = 0
+
+    @property
+    def steps_per_s(self):
+        return self.steps / self.wall_s if self.wall_s > 0 else 0.0
+
+    def as_dict(self):
+        d = dict(self.__dict__)
+        d["steps_per_s"] = self.steps_per_s
+        return d
+
+
+COPIES = 32        # independent copies of each case run side by side
+SPACING = 10.0     # between copies (radius 0.5): never in contact
+
+
+def _copies(x, r, v=None, omega=None, k=COPIES, axis=0):
+    """k copies of a small set of grains, shifted by SPACING along `axis`."""
+    x, r = np.atleast_2d(np.asarray(x, float)), np.atleast_1d(np.asarray(r, float))
+    v = np.zeros_like(x) if v is None else np.atleast_2d(np.asarray(v, float))
+    om = np.zeros(len(r)) if omega is None else np.atleast_1d(np.asarray(omega, float))
+    shift = np.zeros(2)
+    shift[axis] = SPACING
+    xs = np.vstack([x + c * shift for c in range(k)])
+    return xs, np.tile(r, k), np.tile(v, (k, 1)), np.tile(om, k)
+
+
+def _run(scene, dt, steps, integrator, broadphase, repeat=2, **kw):
+    """The state after `steps`, and the best wall time of `repeat` identical runs (the first launch
+    of a kernel costs more than the steps of a short run)."""
+    from .simulation import Simulation
+    best = math.inf
+    for _ in range(repeat):
+        with Simulation(scene, dt=dt, integrator=integrator, broadphase=broadphase, energy=False, **kw) as sim:
+            sim.step(steps)
+            st = sim.state()
+            best = min(best, sim.wall_s)
+    return st, best
+
+
+def _scene(x, r, v, om, contact, walls, gravity, precision):
+    return Scene(x=x, r=r, v=v, omega=om, contact=contact, walls=walls,
+                 run=Run(gravity=gravity, check_dt=False, precision=precision))
+
+
+def case_free_fall(dt_list, integrator, broadphase, precision):
+    """Free fall from rest for T = 1: y(T) = -g T^2 / 2 (leapfrog started at v_1/2 = a dt / 2 is exact)."""
+    T, out = 1.0, []
+    x, r, v, om = _copies([[0.0, 0.0]], [0.5])
+    floor = [Wall.line((0.0, -1e3), (0.0, 1.0))]      # far below: the spring case's engine, no contact
+    for N in dt_list:
+        dt = T / N
+        s = _scene(x, r, v, om, Contact(kn=SPRING_KN), floor, (0.0, -G), precision)
+        # a coarse step moves the grain by more than its radius: nothing to tunnel through here
+        st, wall = _run(s, dt, N, integrator, broadphase, tunnel_fraction=1e9)
+        ref = -0.5 * G * T * T
+        err = float(np.max(np.abs(st["x"][:, 1] - ref))) / abs(ref)
+        out.append(Record("free_fall", integrator, broadphase, precision, dt, err, wall, N, f"T/dt = {N}", len(r)))
+    return out
+
+
+SPRING_KN = 1e4
+
+
+def case_spring(dt_list, integrator, broadphase, precision):
+    """A grain resting on a floor under gravity, released 0.5 x its static overlap off its rest
+    position: it stays in contact, an undamped oscillator y(t) = y_eq - A cos(omega t), omega^2 = k_n / m.
+    Error: the phase-space distance sqrt(dy^2 + (dv / omega)^2) / A after 5.3 periods (not a whole
+    number: at whole periods a first-order start error of symplectic Euler happens to cancel)."""
+    r, m = 0.5, math.pi * 0.25
+    omega = math.sqrt(SPRING_KN / m)
+    d_eq = m * G / SPRING_KN
+    A = 0.5 * d_eq
+    y_eq = r - d_eq
+    period = 2 * math.pi / omega
+    x, rr, v, om = _copies([[0.0, y_eq - A]], [r])
+    out = []
+    for N in dt_list:
+        dt = period / N
+        steps = int(round(5.3 * N))
+        s = _scene(x, rr, v, om, Contact(kn=SPRING_KN), [FLOOR], (0.0, -G), precision)
+        st, wall = _run(s, dt, steps, integrator, broadphase)
+        t = steps * dt
+        y_ref, v_ref = y_eq - A * math.cos(omega * t), A * omega * math.sin(omega * t)
+        err = float(np.max(np.hypot(st["x"][:, 1] - y_ref, (st["v"][:, 1] - v_ref) / omega))) / A
+        out.append(Record("spring", integrator, broadphase, precision, dt, err, wall, steps, f"period/dt = {N}", len(rr)))
+    return out
+
+
+def case_restitution(dt_list, integrator, broadphase, precision, e=0.5, kn=1e5, v0=1.0):
+    """Head-on impact of two equal grains (pairs far apart), linear spring-dashpot with restitution e:
+    the exit relative velocity is e times the entry one, and the contact lasts
+    t_c = pi / (omega_0 sqrt(1 - zeta^2)), omega_0^2 = k_n / m*. t_c is read from the free flights
+    before and after (exact lines), so the measurement adds no error of its own.
+    Two records per dt: case "restitution" (error on e) and "contact_time" (error on t_c)."""
+    from .contact.damping import zeta_from_restitution
+    r = 0.5
+    m_eff = math.pi * r * r / 2.0
+    zeta = zeta_from_restitution(e)
+    omega0 = math.sqrt(kn / m_eff)
+    tc = math.pi / (omega0 * math.sqrt(1.0 - zeta * zeta))
+    # each copy starts at its own gap, so the contact begins at every phase within a step
+    g0 = 0.02 * r * (1.0 + np.arange(COPIES) / COPIES)
+    x, rr, v, om = _copies([[-r, 0.0], [r, 0.0]], [r, r], v=[[v0, 0.0], [-v0, 0.0]], axis=1)
+    x[0::2, 0] -= g0 / 2
+    x[1::2, 0] += g0 / 2
+    t_in = g0 / (2 * v0)
+    out = []
+    for N in dt_list:
+        dt = tc / N
+        steps = int(math.ceil((t_in.max() + 1.5 * tc + 0.002 * r / (e * v0)) / dt)) + 2
+        s = _scene(x, rr, v, om, Contact(kn=kn, restitution=e), [], (0.0, 0.0), precision)
+        st, wall = _run(s, dt, steps, integrator, broadphase)
+        t = steps * dt
+        xa, xb = st["x"][0::2, 0], st["x"][1::2, 0]
+        va, vb = st["v"][0::2, 0], st["v"][1::2, 0]
+        v_out = vb - va
+        e_obs = v_out / (2 * v0)
+        t_out = t - (xb - xa - 2 * r) / v_out
+        tc_obs = t_out - t_in
+        n = len(rr)
+        out.append(Record("restitution", integrator, broadphase, precision, dt, float(np.max(np.abs(e_obs - e))) / e,
+                          wall, steps, f"t_c/dt = {N}", n))
+        out.append(Record("contact_time", integrator, broadphase, precision, dt,
+                          float(np.max(np.abs(tc_obs - tc))) / tc, wall, steps, f"t_c/dt = {N}", n))
+    return out
+
+
+def case_oblique(dt_list, integrator, broadphase, precision, mu=0.1, vn=1.0, vt=2.0, kn=1e5):
+    """Oblique impact on a floor in gross sliding, elastic normal contact (e = 1): the rigid-body
+    result is dv_t = -mu (1 + e) v_n and d(omega r) = -2 mu (1 + e) v_n for a disk. Error: the
+    larger of the two, relative to mu (1 + e) v_n."""
+    r = 0.5
+    m = math.pi * r * r
+    omega0 = math.sqrt(kn / m)
+    tc = math.pi / omega0
+    x, rr, v, om = _copies([[0.0, r]], [r], v=[[vt, -vn]])
+    x[:, 1] += 0.01 * r * (1.0 + np.arange(COPIES) / COPIES)     # every phase of the first contact step
+    ref = mu * 2.0 * vn
+    out = []
+    for N in dt_list:
+        dt = tc / N
+        steps = int(math.ceil((0.02 * r / vn + 1.5 * tc) / dt)) + 2
+        s = _scene(x, rr, v, om, Contact(kn=kn, kt=2.0 / 7.0 * kn, mu=mu), [FLOOR], (0.0, 0.0), precision)
+        st, wall = _run(s, dt, steps, integrator, broadphase)
+        dvt = st["v"][:, 0] - vt
+        dwr = st["omega"] * r
+        err = max(float(np.max(np.abs(dvt + ref))), float(np.max(np.abs(dwr + 2 * ref)))) / ref
+        out.append(Record("oblique", integrator, broadphase, precision, dt, err, wall, steps, f"t_c/dt = {N}", len(rr)))
+    return out
+
+
+def case_incline(kind, dt_list, integrator, broadphase, precision, kn=1e5):
+    """A disk released on an incline (gravity tilted; the floor stays flat), starting at its normal
+    equilibrium. roll: theta = 20 deg, mu = 0.5 >= tan(theta) / 3: rolls without slip, a = 2/3 g sin(theta).
+    slide: theta = 30 deg, mu = 0.1 < tan(theta) / 3: slides, a = g (sin(theta) - mu cos(theta)).
+    Error: |x(T) - a T^2 / 2| / (a T^2 / 2) at T = 0.5."""
+    theta, mu = (math.radians(20.0), 0.5) if kind == "roll" else (math.radians(30.0), 0.1)
+    acc = 2.0 / 3.0 * G * math.sin(theta) if kind == "roll" else G * (math.sin(theta) - mu * math.cos(theta))
+    r = 0.5
+    m = math.pi * r * r
+    d_eq = m * G * math.cos(theta) / kn
+    x, rr, v, om = _copies([[0.0, r - d_eq]], [r])
+    T = 0.5
+    out = []
+    for N in dt_list:
+        dt = T / N
+        s = _scene(x, rr, v, om, Contact(kn=kn, kt=2.0 / 7.0 * kn, mu=mu), [FLOOR],
+                   (G * math.sin(theta), -G * math.cos(theta)), precision)
+        st, wall = _run(s, dt, N, integrator, broadphase)
+        ref = 0.5 * acc * T * T
+        err = float(np.max(np.abs(st["x"][:, 0] - x[:, 0] - ref))) / ref
+        out.append(Record("incline_" + kind, integrator, broadphase, precision, dt, err, wall, N, f"T/dt = {N}", len(rr)))
+    return out
+
+
+RSA_SATURATION = 0.547    # equal disks, 2D (Hinrichsen, Feder & Jossang 1986)
+
+
+def case_rsa(sizes, seeds=4):
+    """Random sequential addition of equal disks (d = 1) in a square box of side L, to saturation:
+    the fraction tends to 0.547 as L grows (the walls' depleted layer costs ~1/L). Error: the
+    mean over `seeds` packings, |phi - 0.547| / 0.547; the 'dt' field holds 1/L."""
+    try:
+        from .packing import pack
+    except ImportError as exc:       # demlab.packing is written separately
+        print(f"demlab report: rsa skipped (demlab.packing unavailable: {exc})")
+        return []
+    out = []
+    for L in sizes:
+        t = time.perf_counter()
+        phis = [pack("random", radius=0.5, box=[0.0, 0.0, L, L], seed=s, saturate=True).info["fraction"]
+                for s in range(seeds)]
+        wall = time.perf_counter() - t
+        err = abs(float(np.mean(phis)) - RSA_SATURATION) / RSA_SATURATION
+        out.append(Record("rsa", "-", "-", "f64", 1.0 / L, err, wall, seeds, f"L/d = {L}", int(L * L * 0.7)))
+    return out
+
+
+INTEGRATOR_NAMES = ("leapfrog", "velocity_verlet", "symplectic_euler", "explicit_euler")
+
+
+def plan(quick: bool):
+    """The runs of the suite: (callable, label). quick: leapfrog and one first-order scheme, fewer dt."""
+    P2 = [8, 16, 32, 64, 128] if quick else [8, 16, 32, 64, 128, 256, 512]
+    FF = [10, 20, 40, 80] if quick else [10, 20, 40, 80, 160, 320]
+    TC = [10, 20, 40, 80] if quick else [5, 10, 20, 40, 80, 160, 320]
+    INC = [200, 400, 800] if quick else [200, 400, 800, 1600, 3200]
+    integ = ("leapfrog", "symplectic_euler") if quick else INTEGRATOR_NAMES
+    jobs = []
+    for name in integ:
+        jobs.append(lambda name=name: case_free_fall(FF, name, "grid", "f64"))
+        jobs.append(lambda name=name: case_spring(P2, name, "grid", "f64"))
+    jobs.append(lambda: case_restitution(TC, "leapfrog", "grid", "f64"))
+    jobs.append(lambda: case_oblique(TC, "leapfrog", "grid", "f64"))
+    jobs.append(lambda: case_incline("roll", INC, "leapfrog", "grid", "f64"))
+    jobs.append(lambda: case_incline("slide", INC, "leapfrog", "grid", "f64"))
+    if not quick:
+        jobs.append(lambda: case_spring(P2, "leapfrog", "grid", "f32"))
+        jobs.append(lambda: case_free_fall(FF, "leapfrog", "grid", "f32"))
+        for bp in ("brute", "sap"):
+            jobs.append(lambda bp=bp: case_restitution(TC, "leapfrog", bp, "f64"))
+        jobs.append(lambda: case_restitution(TC, "velocity_verlet", "grid", "f64"))
+        jobs.append(lambda: case_restitution(TC, "leapfrog", "grid", "f32"))
+        jobs.append(lambda: case_oblique(TC, "velocity_verlet", "grid", "f64"))
+        jobs.append(lambda: case_incline("roll", INC, "velocity_verlet", "grid", "f64"))
+    jobs.append(lambda: case_rsa([10, 20, 40] if quick else [10, 20, 40, 80]))
+    return jobs
+
+
+def run_suite(quick=False, progress=True):
+    records = []
+    for job in plan(quick):
+        t = time.perf_counter()
+        recs = job()
+        records += recs
+        if progress and recs:
+            r0 = recs[0]
+            print(f"  {r0.case:13s} {r0.integrator:17s} {r0.broadphase:6s} {r0.precision}: {len(recs)} runs, "
+                  f"{time.perf_counter() - t:.1f} s", file=sys.stderr, flush=True)
+    return records
+
+
+ROUNDOFF = {"f64": 1e-12, "f32": 1e-5}
+
+
+def orders(records):
+    """Observed order of convergence per series (case, integrator, broadphase, precision): the
+    slope of log(error) against log(dt), fitted over the errors above the round-off floor.
+    'exact' when every error is at round-off."""
+    out = {}
+    for key, recs in _series(records).items():
+        recs = sorted(recs, key=lambda q: q.dt)
+        floor = ROUNDOFF.get(key[3], 1e-12)
+        pts = [(q.dt, q.error) for q in recs if q.error > floor and math.isfinite(q.error)]
+        if not pts:
+            out[key] = ("exact", None)
+            continue
+        if len(pts) < 2:
+            out[key] = ("floor", None)
+            continue
+        ldt, lerr = np.log([p[0] for p in pts]), np.log([p[1] for p in pts])
+        slope = float(np.polyfit(ldt, lerr, 1)[0])
+        # the slope of the finest pair tells a floor (the error stops falling) from convergence
+        fine = float((lerr[1] - lerr[0]) / (ldt[1] - ldt[0]))
+        out[key] = (slope, fine)
+    return out
+
+
+CONTACT_CASES = ("restitution", "contact_time", "oblique")
+FLOOR_NOTES = {
+    "incline_roll": "the undamped tangential spring rings about its static load (k_t regularises no-slip)",
+    "incline_slide": "the start transient: the tangential spring loads to mu F_n before gross slip",
+}
+
+
+def verdict(case, slope, fine, errors=()):
+    """What the series shows, in words: exact, an order, an order that levels off, or a floor."""
+    if slope == "exact":
+        return "exact (round-off)"
+    if slope == "floor" or slope < 0.5:
+        floor = f" {float(np.median(errors)):.1g}" if len(errors) else ""
+        why = FLOOR_NOTES.get(case, "")
+        return f"no dt convergence: floor{floor}" + (f" ({why})" if why else "")
+    s = f"order {slope:.2f}"
+    if fine is not None and fine < 0.5 * slope:
+        s += ", levels off at the finest dt"
+    if case == "rsa":
+        s += " in 1/L (finite size: the walls' depleted layer)"
+    elif case in CONTACT_CASES:
+        if slope < 1.5:
+            s += ": limited by contact resolution (the contact opens and closes between steps; the dashpot " \
+                 "sees v_k = v_{k-1/2} + a_{k-1} dt/2)"
+        else:
+            s += " despite the contact opening between steps (worst phase of 32)"
+    return s
+
+
+def _series(records):
+    series = {}
+    for rec in records:
+        series.setdefault((rec.case, rec.integrator, rec.broadphase, rec.precision), []).append(rec)
+    return series
+
+
+def table(records) -> str:
+    """The printed table: one line per run, grouped by series, with the series' order."""
+    ords = orders(records)
+    head = f"{'case':13s} {'integrator':17s} {'bp':6s} {'prec':4s} {'setting':16s} {'dt':>10s} {'error':>10s} " \
+           f"{'wall s':>8s} {'steps/s':>10s}  order"
+    lines = [head, "-" * len(head)]
+    for key, recs in _series(records).items():
+        slope, fine = ords[key]
+        for k, rec in enumerate(recs):
+            o = verdict(rec.case, slope, fine, [q.error for q in recs]) if k == 0 else ""
+            lines.append(f"{rec.case:13s} {rec.integrator:17s} {rec.broadphase:6s} {rec.precision:4s} "
+                         f"{rec.setting:16s} {rec.dt:10.3g} {rec.error:10.3g} {rec.wall_s:8.4f} "
+                         f"{rec.steps_per_s:10.3g}  {o}")
+    return "\n".join(lines)
+
+
+def order_summary(records) -> str:
+    ords = orders(records)
+    lines = ["| case | integrator | broad phase | precision | observed order |", "|---|---|---|---|---|"]
+    for key, recs in _series(records).items():
+        slope, fine = ords[key]
+        lines.append(f"| {' | '.join(key)} | {verdict(key[0], slope, fine, [q.error for q in recs])} |")
+    return "\n".join(lines)
+
+
+def plot(records, path):
+    """Log-log error against wall time, one panel per case, one line per series."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    cases = list(dict.fromkeys(r.case for r in records))
+    ncol = 3
+    nrow = int(math.ceil(len(cases) / ncol))
+    fig = Figure(figsize=(4.2 * ncol, 3.4 * nrow))
+    FigureCanvasAgg(fig)
+    for k, case in enumerate(cases):
+        ax = fig.add_subplot(nrow, ncol, k + 1)
+        series = {}
+        for r in records:
+            if r.case == case:
+                series.setdefault((r.integrator, r.broadphase, r.precision), []).append(r)
+        for (integ, bp, prec), recs in series.items():
+            recs = sorted(recs, key=lambda q: q.wall_s)
+            t = [max(q.wall_s, 1e-6) for q in recs]
+            e = [max(q.error, 1e-17) for q in recs]
+            label = integ if case == "rsa" else f"{integ} {bp} {prec}"
+            ax.loglog(t, e, "o-", ms=3, lw=1, label="RSA" if case == "rsa" else label)
+        ax.set_title(case, fontsize=10)
+        ax.set_xlabel("wall time (s)", fontsize=8)
+        ax.set_ylabel("relative error", fontsize=8)
+        ax.tick_params(labelsize=7)
+        ax.grid(True, which="both", lw=0.3, alpha=0.5)
+        ax.legend(fontsize=6)
+    fig.suptitle(f"demlab: error against run time ({COPIES} independent copies per run)", fontsize=11)
+    fig.tight_layout()
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    fig.savefig(path, dpi=110)
+    return path
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="demlab report", description="error against run time on cases with "
+                                 "known answers; --stability: the stability campaign")
+    ap.add_argument("--out", default="report", help="folder for the figure (error_vs_runtime.png)")
+    ap.add_argument("--json", default=None, help="write the records as JSON to this file")
+    ap.add_argument("--quick", action="store_true", help="fewer dt and integrators (about 30 s)")
+    ap.add_argument("--stability", default=None, metavar="FILE.md",
+                    help="run the stability campaign instead and write its table (markdown) to this file")
+    args = ap.parse_args(list(argv or []))
+    from . import runtime
+    from .io import atomic_write_json, atomic_write_text
+    runtime.init()
+    if args.stability:
+        results = [run_case(c, long=not args.quick) for c in CAMPAIGN if not (args.quick and c.slow)]
+        text = campaign_markdown(results)
+        print(text)
+        atomic_write_text(args.stability, text + "\n")
+        return 0
+    t = time.perf_counter()
+    records = run_suite(quick=args.quick)
+    print(table(records))
+    print()
+    print(order_summary(records))
+    os.makedirs(args.out, exist_ok=True)
+    png = plot(records, os.path.join(args.out, "error_vs_runtime.png"))
+    print(f"\nfigure: {png}")
+    if args.json:
+        atomic_write_json(args.json, [r.as_dict() for r in records])
+        print(f"records: {args.json}")
+    print(f"total {time.perf_counter() - t:.1f} s")
+    return 0

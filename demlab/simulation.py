@@ -550,6 +550,11 @@ class Simulation:
         el = 0.5 * c.kn * float(np.sum(ct["delta_n"] ** 2))
         if self.cfg.friction:
             el += 0.5 * c.kt * float(np.sum(ct["delta_t"] ** 2))
+        if self.cfg.rolling and len(ct["pairs"]):
+            ri, rj = sc.r[ct["pairs"][:, 0]], sc.r[ct["pairs"][:, 1]]
+            r_eff = ri * rj / (ri + rj)
+            kr = c.k_roll if c.k_roll is not None else (c.kt if c.friction else c.kn) * r_eff ** 2
+            el += 0.5 * float(np.sum(kr * ct["theta_r"] ** 2))
         if self.cfg.walls:
             el += 0.5 * c.kn * float(np.sum(ct["wall_delta_n"] ** 2))
             if self.cfg.friction:

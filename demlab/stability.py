@@ -183,6 +183,11 @@ def critical_dt(scene, pairs=None, *, tunnel_fraction: float = TUNNEL_FRACTION) 
         rmin = float(r.min())
         kr = c.k_roll if c.k_roll is not None else (c.kt if c.friction else c.kn) * (rmin / 2.0) ** 2
         _mode(modes, "rolling", kr, imin / 2.0, 1.0, dmp.NONE, 0.0)
+        if scene.walls or scene.fixed.any():
+            # against a wall r* = r and the grain turns alone: k_r = k_t r^2 on I (4x the pair's k_r / (I/2))
+            rw = float(r[free].min()) if free.any() else rmin
+            krw = c.k_roll if c.k_roll is not None else (c.kt if c.friction else c.kn) * rw ** 2
+            _mode(modes, "rolling", krw, imin, 1.0, dmp.NONE, 0.0)
     _contacts_mode(scene, pairs, modes, dn_mode, dn_coef, zeta_n)
     speed = np.linalg.norm(scene.v, axis=1)[free] / r[free] if free.any() else np.zeros(0)
     if len(speed) and speed.max() > 0 and tunnel_fraction > 0:

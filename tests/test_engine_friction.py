@@ -111,18 +111,21 @@ def test_rolling_resistance_brakes_a_rolling_disk(mu_roll):
     a, alpha, slip, v, physics = track(scene, 0.6 * stop, 50, 0.05 * stop, n, down)
     assert physics == ["normal", "tangential", "rolling", "walls", "gravity"]
     assert a == pytest.approx(a_ref, rel=0.01)
-    assert np.max(np.abs(slip)) < 0.01                   # it rolls (friction holds the contact point)
+    # it rolls: the contact point only wobbles on the tangential spring, it does not slide
+    assert abs(np.mean(slip)) < 2e-3 and np.max(np.abs(slip)) < 0.05
     assert v[-1] > 0.3                                   # still rolling when measured
 
 
 def test_rolling_resistance_stops_the_disk_and_holds_it():
-    """Once stopped, the rolling spring holds the disk at rest (no creep, no reversal)."""
-    mu_roll = 0.2
-    scene, n, down = on_incline(0.0, 0.5, mu_roll=mu_roll, v0=0.5)
-    stop = 0.5 / ((2.0 / 3.0) * mu_roll * G)
+    """Once stopped, the rolling spring holds the disk (it rocks a little on its springs, which
+    have no dashpot, but does not creep or roll back), where constant deceleration puts it."""
+    mu_roll, v0 = 0.2, 0.5
+    scene, n, down = on_incline(0.0, 0.5, mu_roll=mu_roll, v0=v0)
+    stop = v0 / ((2.0 / 3.0) * mu_roll * G)
+    xs = []
     with Simulation(scene) as sim:
-        sim.run(duration=stop + 0.3)
-        s = sim.state()
-    assert abs(s["v"][0, 0]) < 1e-3 and abs(s["omega"][0]) < 1e-2
-    # it went as far as constant deceleration predicts: v0^2 / (2 |a|)
-    assert s["x"][0, 0] == pytest.approx(0.5 ** 2 / (2 * (2.0 / 3.0) * mu_roll * G), rel=0.02)
+        sim.run(duration=stop + 0.1)
+        sim.run(duration=0.5, callback=lambda s: xs.append(s.state()["x"][0, 0]), every=20)
+    xs = np.array(xs)
+    assert np.ptp(xs) < 1e-3 * R0
+    assert np.mean(xs) * down[0] == pytest.approx(v0 ** 2 / (2 * (2.0 / 3.0) * mu_roll * G), rel=0.02)

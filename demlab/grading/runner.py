@@ -110,7 +110,18 @@ def _env(threads: int) -> dict:
 
 
 def run_stage(checks_path, exercises_path, stage: StageInfo, threads: int = 1) -> StageResult:
-    """One stage in a fresh interpreter; killed (with its children) past its time limit."""
+    """One stage in a fresh interpreter; killed (with its children) past its time limit.
+
+    A crash or a Taichi-internal compile error is retried once: Taichi's offline cache of
+    compiled kernels is shared by every process of the user, and a kernel evicted by another
+    process while this one loads it fails the load (a second try compiles it afresh)."""
+    res = _run_stage_once(checks_path, exercises_path, stage, threads)
+    if res.status == "crash" or (res.status == "error" and res.message.startswith("Taichi")):
+        res = _run_stage_once(checks_path, exercises_path, stage, threads)
+    return res
+
+
+def _run_stage_once(checks_path, exercises_path, stage: StageInfo, threads: int = 1) -> StageResult:
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="demlab-grade-") as tmp:
         out = os.path.join(tmp, "result.json")

@@ -272,6 +272,22 @@ def _simulation(packing, contact, density, walls, gravity, dt_factor, neighbor_e
     return Simulation(scene), dt
 
 
+def _drag(sim, factor: float) -> None:
+    """Background viscous damping: multiply every grain's (half-step) velocity by ``factor``.
+
+    Frictionless grains dissipate only through normal dashpots, and a dense frictionless fluid
+    cools slowly (collective sliding flows dissipate almost nothing), so compaction protocols add
+    a drag on every grain, as DEM codes do (a "global" damping). Done here on the engine's
+    velocity fields between chunks; an engine-side drag would avoid the transfers."""
+    if factor == 1.0:
+        return
+    e, n = sim.eng, sim.n
+    for fld in (e.v, e.om):
+        a = fld.to_numpy()
+        a[:n] *= factor
+        fld.from_numpy(a)
+
+
 def _positive(value, name):
     try:
         v = float(value)
@@ -339,8 +355,8 @@ def _over_budget(name, steps, max_steps, what):
 # ------------------------------------------------------------------ isotropic: radius growth
 def grow_radii(packing: Packing, target_fraction: float = 0.84, *, contact: Contact | None = None,
                density: float = 1.0, growth_rate: float = 2e-5, grow_every: int = 10, check_every: int = 100,
-               jam_pressure: float = 1e-3,
-               ke_tol: float = 1e-4, dt_factor: float = 0.1, max_steps: int = 1_000_000) -> CompactionResult:
+               jam_pressure: float = 1e-3, drag: float = 1e-3, relax_drag: float = 1e-2, ke_tol: float = 1e-4, dt_factor: float = 0.1,
+               max_steps: int = 1_000_000) -> CompactionResult:
     """Isotropic compaction by growing every radius by the same factor in a fixed container.
 
     target_fraction: grain area / container area to stop at (phi). growth_rate: relative radius
@@ -377,14 +393,17 @@ def grow_radii(packing: Packing, target_fraction: float = 0.84, *, contact: Cont
         growing, reached, jammed = phi0 < target, phi0 >= target, False
         phi = phi0
         sim = proto.sim
+        p_now = 0.0
         while True:
             d_now = dmean * math.sqrt(phi / phi0)
             ke_max = ke_tol * len(proto.r) * kn * (pj * d_now) ** 2
             if growing:
                 # small jumps: a jump of radius makes overlaps whose elastic energy kn delta^2 / 2
                 # turns into kinetic energy, so radii grow every few steps, not once per check
+                # slow down as the pressure builds: near jamming the packing needs time to rearrange
+                slow = min(1.0, max(0.05, 1.0 - p_now / p_jam))
                 for _ in range(check_every // grow_every):
-                    f = (1.0 + rate) ** grow_every
+                    f = (1.0 + rate * slow) ** grow_every
                     if phi * f * f >= target:
                         f, growing, reached = math.sqrt(target / phi), False, True
                     proto.r *= f
@@ -393,9 +412,13 @@ def grow_radii(packing: Packing, target_fraction: float = 0.84, *, contact: Cont
                     sim.step(grow_every)
                     if not growing:
                         break
+                _drag(sim, (1.0 - drag) ** check_every)
             else:
+                # relaxing: a stronger drag, so that creeping rearrangements come to rest sooner
                 sim.step(check_every)
+                _drag(sim, (1.0 - relax_drag) ** check_every)
             _, _, _, _, row = proto.measure(cont, {"growing": growing})
+            p_now = max(row["pressure"], 0.0)
             if growing and row["pressure"] > p_jam:
                 growing = False          # stop and let it relax: jammed if the pressure stays
             if not growing and row["kinetic"] < ke_max:
@@ -421,7 +444,7 @@ def grow_radii(packing: Packing, target_fraction: float = 0.84, *, contact: Cont
 # ------------------------------------------------------------------ isotropic: servo-controlled walls
 def compact_to_pressure(packing: Packing, pressure: float, *, contact: Contact | None = None, density: float = 1.0,
                         tolerance: float = 0.02, gain: float = 0.3, inertial_number: float = 1e-3, chunk: int = 50,
-                        ke_tol: float = 1e-4, dt_factor: float = 0.1, max_steps: int = 1_000_000) -> CompactionResult:
+                        drag: float = 1e-3, ke_tol: float = 1e-4, dt_factor: float = 0.1, max_steps: int = 1_000_000) -> CompactionResult:
     """Isotropic compaction of a box by four walls driven to a target ``pressure`` (force per length).
 
     Each chunk, every wall moves along its normal at u = gain (P L - F) / (K chunk dt), with F
@@ -430,7 +453,8 @@ def compact_to_pressure(packing: Packing, pressure: float, *, contact: Contact |
     series across the box; |u| is capped so that the compaction stays quasi-static: strain rate
     x d sqrt(density / P) <= inertial_number. Stops when every wall pressure is within
     ``tolerance`` (relative) of the target with the grains at rest (kinetic energy per grain below
-    ke_tol x (P d)^2 / kn, the elastic energy scale of a contact at that pressure).
+    ke_tol x (P d)^2 / kn, the elastic energy scale of a contact at that pressure). drag: the
+    background damping of ``grow_radii``.
     """
     name = "compact_to_pressure"
     _check_packing(packing, name)
@@ -452,6 +476,7 @@ def compact_to_pressure(packing: Packing, pressure: float, *, contact: Contact |
         normals = np.array([w.normal for w in walls])
         while True:
             sim.step(chunk)
+            _drag(sim, (1.0 - drag) ** chunk)
             box = _box_of(sim.walls_now())
             x0, y0, x1, y1 = box
             width, height = x1 - x0, y1 - y0
@@ -484,12 +509,13 @@ def compact_to_pressure(packing: Packing, pressure: float, *, contact: Contact |
 
 # ------------------------------------------------------------------ under gravity
 def settle(packing: Packing, *, gravity=(0.0, -9.81), contact: Contact | None = None, density: float = 1.0,
-           ke_tol: float = 1e-4, chunk: int = 200, dt_factor: float = 0.1, max_steps: int = 1_000_000) -> CompactionResult:
+           ke_tol: float = 1e-4, chunk: int = 200, drag: float = 0.0, dt_factor: float = 0.1, max_steps: int = 1_000_000) -> CompactionResult:
     """Deposition under gravity in the packing's container (its roof removed) until at rest.
 
     At rest: the kinetic energy per grain (translation and rotation) below ke_tol x m g d (mean
     mass and diameter) at two checks in a row, ``chunk`` steps apart, and not before the time to
-    fall one diameter. contact: default frictional (mu = 0.5, e = 0.1). The packing fraction is
+    fall one diameter. contact: default frictional (mu = 0.5, e = 0.1). drag: background damping
+    (see ``grow_radii``), none by default: frictional grains come to rest by themselves. The packing fraction is
     the bed's: grain area over the container area below the mean surface height (box containers).
     """
     name = "settle"
@@ -511,6 +537,7 @@ def settle(packing: Packing, *, gravity=(0.0, -9.81), contact: Contact | None = 
         calm = 0
         while True:
             sim.step(chunk)
+            _drag(sim, (1.0 - drag) ** chunk)
             _, _, _, _, row = proto.measure(cont)
             calm = calm + 1 if row["kinetic"] < ke_max else 0
             if calm >= 2 and sim.t >= t_min:

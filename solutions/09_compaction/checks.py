@@ -80,32 +80,31 @@ def check_coordination(ex):
 
 
 def _static_box(seed=5, n=160):
-    """The check's own compressed sample: walls pushed in, then held, until the grains are at rest."""
+    """The check's own compressed sample: walls pushed in to phi = 0.86, then held until at rest."""
     from demlab import Contact, Scene, Simulation, Wall
     from demlab.packing import pack
     L = 20.0
     p = pack("random", n=n, radius=[(0.5, 0.5), (0.7, 0.5)], box=[0, 0, L, L], seed=seed)
-    x, v, r = p.x, np.zeros_like(p.x), p.r
-    u, box = 1.0, [0.0, 0.0, L, L]
-    phi = lambda b: math.pi * np.sum(r ** 2) / ((b[2] - b[0]) * (b[3] - b[1]))
-    for phase in range(2):
-        for _ in range(200):
-            walls = [Wall.line((box[0], 0), (1, 0), velocity=(u, 0)), Wall.line((box[2], 0), (-1, 0), velocity=(-u, 0)),
-                     Wall.line((0, box[1]), (0, 1), velocity=(0, u)), Wall.line((0, box[3]), (0, -1), velocity=(0, -u))]
-            scene = Scene(x=x, r=r, v=v, contact=Contact(kn=KN, restitution=0.1), walls=walls)
-            with Simulation(scene) as sim:
-                sim.step(400)
-                s = sim.state()
-                x, v = s["x"], s["v"]
-                d = u * sim.t
-                box = [box[0] + d, box[1] + d, box[2] - d, box[3] - d]
-                e = sim.energies()
-                wall_g, wall_w = sim.contacts()["wall_pairs"].T
-            if phase == 0 and phi(box) > 0.86:
-                u = 0.0
+    normals = np.array([[1, 0], [-1, 0], [0, 1], [0, -1]], float)
+    walls = [Wall.line((0, 0), normals[0]), Wall.line((L, 0), normals[1]), Wall.line((0, 0), normals[2]),
+             Wall.line((0, L), normals[3])]
+    area_grains = math.pi * np.sum(p.r ** 2)
+    with Simulation(Scene(x=p.x, r=p.r, contact=Contact(kn=KN, restitution=0.1), walls=walls)) as sim:
+        for w in range(4):
+            sim.set_wall_velocity(w, 1.0 * normals[w])
+        for _ in range(400):
+            sim.step(100)
+            left, right, bottom, top = sim.walls_now()
+            box = [left.point[0], bottom.point[1], right.point[0], top.point[1]]
+            if area_grains / ((box[2] - box[0]) * (box[3] - box[1])) > 0.86:
                 break
-            if phase == 1 and e["kinetic"] < 1e-7 * e["elastic"]:
-                return x, r, np.array(box)
+        for w in range(4):
+            sim.set_wall_velocity(w, (0.0, 0.0))
+        for _ in range(400):
+            sim.step(200)
+            e = sim.energies()
+            if e["kinetic"] < 1e-7 * e["elastic"]:
+                return sim.state()["x"], p.r, np.array(box)
     raise AssertionError("instructor: the reference sample of the stress check did not come to rest")
 
 

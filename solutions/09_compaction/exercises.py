@@ -19,23 +19,34 @@ from demlab import Contact, Run, Scene, Simulation, Wall
 
 
 # --------------------------------------------------------------------------- given
-def box_walls(box, speed=0.0):
-    """The 4 walls of box [x0, y0, x1, y1] (left, right, bottom, top), each moving inward at `speed`."""
-    x0, y0, x1, y1 = box
-    return [Wall.line((x0, 0.0), (1.0, 0.0), velocity=(speed, 0.0)),
-            Wall.line((x1, 0.0), (-1.0, 0.0), velocity=(-speed, 0.0)),
-            Wall.line((0.0, y0), (0.0, 1.0), velocity=(0.0, speed)),
-            Wall.line((0.0, y1), (0.0, -1.0), velocity=(0.0, -speed))]
+# inward normals of the 4 walls of a box, in the order left, right, bottom, top
+BOX_NORMALS = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
 
 
-def wall_pressures(sim, box):
-    """Normal force per unit length on each of the 4 walls of box (same order as box_walls)."""
-    c = sim.contacts()
-    force = np.zeros(4)
-    if len(c["wall_pairs"]):
-        np.add.at(force, c["wall_pairs"][:, 1], c["wall_fn"])
+def box_walls(box):
+    """The 4 walls (left, right, bottom, top) of box [x0, y0, x1, y1], at rest."""
     x0, y0, x1, y1 = box
-    return force / np.array([y1 - y0, y1 - y0, x1 - x0, x1 - x0])
+    return [Wall.line((x0, 0.0), BOX_NORMALS[0]), Wall.line((x1, 0.0), BOX_NORMALS[1]),
+            Wall.line((0.0, y0), BOX_NORMALS[2]), Wall.line((0.0, y1), BOX_NORMALS[3])]
+
+
+def set_wall_speed(sim, u):
+    """Move the 4 walls of a box_walls simulation inward at speed u (outward when u < 0)."""
+    for w in range(4):
+        sim.set_wall_velocity(w, u * BOX_NORMALS[w])
+
+
+def current_box(sim):
+    """[x0, y0, x1, y1] where the 4 walls of a box_walls simulation are now."""
+    left, right, bottom, top = sim.walls_now()[:4]
+    return np.array([left.point[0], bottom.point[1], right.point[0], top.point[1]])
+
+
+def wall_pressures(sim):
+    """Normal force per unit length the grains exert on each of the 4 walls (box_walls order)."""
+    x0, y0, x1, y1 = current_box(sim)
+    push = -np.einsum("wi,wi->w", sim.wall_forces()[:4], BOX_NORMALS)
+    return push / np.array([y1 - y0, y1 - y0, x1 - x0, x1 - x0])
 
 
 # --------------------------------------------------------------------------- your work
@@ -80,41 +91,38 @@ def stress_tensor(x, pairs, f, area):
     ### END SOLUTION
 
 
-def compact_isotropic(x, r, box, pressure, kn=1.0e4, speed=0.5, chunk=200, tol=0.05, max_chunks=300):
+def compact_isotropic(x, r, box, pressure, kn=1.0e4, gain=0.3, speed=0.3, chunk=200, tol=0.05, max_chunks=3000):
     """Isotropic compaction (compaction isotrope) of frictionless grains (restitution 0.2, no
-    gravity) between 4 walls (box_walls) that move inward until the pressure they feel is the
-    target, the grains at rest.
+    gravity) in a box whose 4 walls move inward until the pressure they feel is the target and
+    the grains are at rest.
 
-    Run the engine in chunks of `chunk` steps. Before each chunk choose the walls' speed from the
-    last measured mean wall pressure p: speed * (1 - p / pressure), clipped to [-speed, speed]
-    (they back off when the sample is over-loaded). A new Simulation per chunk starts from the
-    last state, its walls where the previous ones ended (a wall moving at u for a time t has
-    moved u t inward). Stop when |p / pressure - 1| < tol and the kinetic energy is below 1e-4 of
-    the elastic energy. Returns (x, box): the final centres and the final box [x0, y0, x1, y1].
-    Raise RuntimeError if max_chunks are not enough.
+    One Simulation of Scene(x, r, walls=box_walls(box), ...), run in chunks of `chunk` steps.
+    Before each chunk set the walls' speed (set_wall_speed) by a servo on the last measured mean
+    wall pressure p (0 before the first chunk):
+        u = gain (pressure - p) L / (kn chunk dt),  clipped to [-speed, speed]
+    L the box's width now (a strain of (pressure - p) / kn corrects the error; gain < 1 for
+    stability); negative u: the walls back off. Stop when |p / pressure - 1| < tol and the kinetic
+    energy is below 1e-4 of the elastic energy. Returns (x, box): the final centres and box
+    [x0, y0, x1, y1] (current_box). Raise RuntimeError if max_chunks are not enough.
     """
-    x = np.array(x, float)
+    x = np.asarray(x, float)
     r = np.asarray(r, float)
-    box = [float(b) for b in box]
-    # HINT: each chunk: Scene(x=x, r=r, v=v, contact=Contact(kn=kn, restitution=0.2), walls=box_walls(box, u)); `with Simulation(scene) as sim:` sim.step(chunk); then sim.t, sim.state(), wall_pressures(sim, new box), sim.energies().
+    # HINT: with Simulation(scene) as sim: loop: u from the servo (sim.dt, current_box(sim)); set_wall_speed(sim, u); sim.step(chunk); p = np.mean(wall_pressures(sim)); e = sim.energies() ("kinetic", "elastic").
     ### BEGIN SOLUTION
-    v = np.zeros_like(x)
-    p = 0.0
-    for _ in range(max_chunks):
-        u = speed * float(np.clip(1.0 - p / pressure, -1.0, 1.0))
-        scene = Scene(x=x, r=r, v=v, contact=Contact(kn=kn, restitution=0.2), walls=box_walls(box, u))
-        with Simulation(scene) as sim:
+    scene = Scene(x=x, r=r, contact=Contact(kn=kn, restitution=0.2), walls=box_walls(box))
+    with Simulation(scene) as sim:
+        p = 0.0
+        for _ in range(max_chunks):
+            width = current_box(sim)[2] - current_box(sim)[0]
+            u = gain * (pressure - p) * width / (kn * chunk * sim.dt)
+            set_wall_speed(sim, float(np.clip(u, -speed, speed)))
             sim.step(chunk)
-            s = sim.state()
-            x, v = s["x"], s["v"]
-            moved = u * sim.t
-            box = [box[0] + moved, box[1] + moved, box[2] - moved, box[3] - moved]
-            p = float(np.mean(wall_pressures(sim, box)))
+            p = float(np.mean(wall_pressures(sim)))
             e = sim.energies()
-        if abs(p / pressure - 1.0) < tol and e["kinetic"] < 1e-4 * e["elastic"]:
-            return x, np.array(box)
+            if abs(p / pressure - 1.0) < tol and e["kinetic"] < 1e-4 * e["elastic"]:
+                return sim.state()["x"], current_box(sim)
     raise RuntimeError(f"compact_isotropic: pressure {p:.4g} (target {pressure:.4g}) not reached at rest after "
-                       f"{max_chunks} chunks; fix: more chunks, a higher speed, or a looser tolerance")
+                       f"{max_chunks} chunks; fix: more chunks, or a looser tolerance")
     ### END SOLUTION
 
 
