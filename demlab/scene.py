@@ -255,6 +255,8 @@ class Scene:
     # -------------------------------------------------------------- TOML
     @classmethod
     def from_toml(cls, path) -> "Scene":
+        if not os.path.isfile(path):
+            raise SceneError(f"scene file {path} does not exist")
         with open(path, "rb") as f:
             try:
                 d = tomllib.load(f)

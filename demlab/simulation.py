@@ -94,8 +94,7 @@ class Simulation:
         self.eng = eng_mod.acquire(self.cfg, _next_pow2(self.n) if self.n > 64 else self.n, P, C, len(scene.walls))
         # time step
         contacts_now = pairs_now[_gaps(scene.x, scene.r, pairs_now) < 0] if len(pairs_now) else pairs_now
-        self.estimate = stability.critical_dt(scene, contacts_now)
-        self.dt = self._choose_dt(dt)
+        self.dt, self.estimate = time_step(scene, dt, contacts_now)
         self._params = dict(kn=c.kn, cn=dn_coef, kt=c.kt or 0.0, ct=dt_coef, mu=c.mu or 0.0, mur=c.mu_roll,
                             kr=c.k_roll if c.k_roll is not None else -1.0, gx=gravity[0], gy=gravity[1],
                             tunnel=tunnel_fraction, overlap=overlap_limit)
@@ -112,23 +111,6 @@ class Simulation:
         self.setup_s = time.perf_counter() - t_start
 
     # ------------------------------------------------------------------ set-up
-    def _choose_dt(self, dt):
-        run = self.scene.run
-        if dt is None:
-            dt = run.dt
-        if dt is None:
-            factor = run.dt_factor if run.dt_factor is not None else 0.1
-            if not math.isfinite(self.estimate.dt):
-                raise SceneError("run.dt_factor needs a critical step, but this scene has no contact mode "
-                                 "(a single grain, no walls); fix: give run.dt")
-            dt = factor * self.estimate.dt
-        if run.check_dt and dt > self.estimate.dt:
-            raise StabilityError(
-                f"run.dt = {dt:.4g} is above the critical time step estimate {self.estimate}; the run would "
-                f"blow up. fix: dt <= {self.estimate.dt:.3g} (e.g. dt_factor = 0.1), or check_dt = false to "
-                f"show the instability on purpose")
-        return float(dt)
-
     def _upload(self, scene: Scene):
         e, n = self.eng, self.n
         N = e.N_cap
@@ -633,6 +615,33 @@ class Simulation:
             self.close()
         except Exception:
             pass
+
+
+def time_step(scene: Scene, dt: float | None = None, contacts=None):
+    """The time step a run of `scene` takes, and the critical estimate: (dt, Estimate).
+
+    dt (an override), else run.dt, else run.dt_factor (default 0.1) x the estimate. With
+    run.check_dt, a step above the estimate is refused. contacts: the pairs touching now (found
+    here when not given), for the estimate's many-contacts mode."""
+    if contacts is None:
+        pairs = bp_mod.SweepAndPrune().pairs(scene.x, scene.r, 0.0) if scene.n > 1 else np.zeros((0, 2), np.int32)
+        contacts = pairs[_gaps(scene.x, scene.r, pairs) < 0] if len(pairs) else pairs
+    estimate = stability.critical_dt(scene, contacts)
+    run = scene.run
+    if dt is None:
+        dt = run.dt
+    if dt is None:
+        factor = run.dt_factor if run.dt_factor is not None else 0.1
+        if not math.isfinite(estimate.dt):
+            raise SceneError("run.dt_factor needs a critical step, but this scene has no contact mode "
+                             "(a single grain, no walls); fix: give run.dt")
+        dt = factor * estimate.dt
+    if run.check_dt and dt > estimate.dt:
+        raise StabilityError(
+            f"run.dt = {dt:.4g} is above the critical time step estimate {estimate}; the run would "
+            f"blow up. fix: dt <= {estimate.dt:.3g} (e.g. dt_factor = 0.1), or check_dt = false to "
+            f"show the instability on purpose")
+    return float(dt), estimate
 
 
 def _spatial_order(x, h):

@@ -193,28 +193,9 @@ def _assign_types(scene, pair: str):
 
 # ---------------------------------------------------------------------- run settings
 def _time_step(scene) -> float:
-    """The step demlab would take for this scene: run.dt, or dt_factor x the critical estimate with the
-    contacts present now (the same inputs as Simulation)."""
-    from ..broadphase import SweepAndPrune
-    from ..errors import StabilityError
-    from ..stability import critical_dt
-    run = scene.run
-    if run.dt is not None and not run.check_dt:
-        return float(run.dt)
-    pairs = SweepAndPrune().pairs(scene.x, scene.r, scene.skin()) if scene.n > 1 else np.zeros((0, 2), int)
-    if len(pairs):
-        i, j = pairs[:, 0], pairs[:, 1]
-        pairs = pairs[np.linalg.norm(scene.x[j] - scene.x[i], axis=1) < scene.r[i] + scene.r[j]]
-    est = critical_dt(scene, pairs)
-    if run.dt is not None:
-        dt = float(run.dt)
-    else:
-        if not math.isfinite(est.dt):
-            raise SceneError("run.dt_factor needs a critical step, but this scene has no contact mode; fix: give run.dt")
-        dt = (run.dt_factor if run.dt_factor is not None else 0.1) * est.dt
-    if run.check_dt and dt > est.dt:
-        raise StabilityError(f"run.dt = {dt:.4g} is above the critical time step estimate {est}; fix: dt <= {est.dt:.3g}")
-    return dt
+    """The step demlab takes for this scene (the same rule as Simulation)."""
+    from ..simulation import time_step
+    return time_step(scene)[0]
 
 
 def _steps(scene, dt) -> int:
