@@ -421,7 +421,7 @@ class Engine:
                 if ti.static(self.cfg.gravity):
                     f = self.m[i] * ti.Vector([self.prm[Engine.GX], self.prm[Engine.GY]])
                 tq = 0.0
-                diss = 0.0
+                diss = ti.f64(0.0)      # energy books stay f64 in an f32 run
                 ri = self.r[i]
                 for s in range(self.inc_start[i], self.inc_start[i + 1]):
                     c = self.inc[s]

@@ -745,11 +745,11 @@ def verdict(case, slope, fine, errors=()):
     if case == "rsa":
         s += " in 1/L (finite size: the walls' depleted layer)"
     elif case in CONTACT_CASES:
-        if slope < 1.5:
+        if slope < 1.8:
             s += ": limited by contact resolution (the contact opens and closes between steps; the dashpot " \
                  "sees v_k = v_{k-1/2} + a_{k-1} dt/2)"
         else:
-            s += " despite the contact opening between steps (worst phase of 32)"
+            s += f" although the contact opens and closes between steps (worst of {COPIES} phases)"
     return s
 
 

@@ -591,6 +591,7 @@ class Simulation:
                     wall_contacts=int(len(ct.get("wall_pairs", []))), broadphase=self.broadphase.name,
                     integrator=self.integrator.name, physics=self.cfg.physics(), mode=self.mode,
                     neighbor_rebuilds=int(st[Engine.NBUILD]), pair_capacity=self.eng.P,
+                    broadphase_missed_pairs=getattr(self.broadphase, "missed_total", 0),
                     engine_bytes=self.eng.bytes, precision=self.cfg.precision, arch=runtime.backend())
 
     # ------------------------------------------------------------------ life cycle

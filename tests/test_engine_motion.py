@@ -94,11 +94,13 @@ def test_velocity_verlet_positions_are_leapfrog_positions(spring_errors):
 
 # ------------------------------------------------------------------ faults
 def test_a_grain_about_to_tunnel_through_the_wall_stops_the_run():
-    """Grain 1 falls at 100 length/time with dt = 5e-3 (below the spring's estimate, but a step
-    moves it by a whole radius): the run stops with an error naming grain 1 and the step."""
+    """Grain 1 falls at 100 length/time with dt = 5e-3 (below the spring's limit, but a step moves
+    it by a whole radius; check_dt = false, since the estimate refuses it): the run stops with an
+    error naming grain 1 and the step."""
     x = [[5.0, 20.0], [0.0, 3.0]]
     v = [[0.0, 0.0], [0.0, -100.0]]
-    with Simulation(grain(x, v, 5e-3)) as sim:
+    assert 5e-3 < 2.0 / OMEGA
+    with Simulation(grain(x, v, 5e-3, check_dt=False)) as sim:
         with pytest.raises((FaultError, StabilityError)) as info:
             sim.run(steps=100)
         msg = str(info.value)

@@ -79,6 +79,12 @@ class Delaunay:
     name = "delaunay"
     on_host = True
 
+    def __init__(self):
+        # pairs within the cut-off that the triangulation did not give, over all rebuilds so far
+        # (shown in summary.json: the method's known weakness, not hidden)
+        self.missed_total = 0
+        self.missed_last = 0
+
     def edges(self, x):
         from scipy.spatial import Delaunay as _D
         n = len(x)
@@ -93,17 +99,22 @@ class Delaunay:
         e.sort(axis=1)
         return np.unique(e, axis=0)
 
-    def pairs(self, x, r, skin):
+    def pairs(self, x, r, skin, count_misses=True):
         e = self.edges(x)
         if len(e) == 0:
             return np.zeros((0, 2), np.int32)
         keep = _near(x, r, skin, e[:, 0], e[:, 1])
-        return _finish(e[keep, 0], e[keep, 1])
+        got = _finish(e[keep, 0], e[keep, 1])
+        if count_misses:
+            ref = SweepAndPrune().pairs(x, r, skin)
+            self.missed_last = len(ref) - len(got)      # got is a subset of ref by construction
+            self.missed_total += self.missed_last
+        return got
 
     def misses(self, x, r, skin=0.0):
         """Pairs within r_i + r_j + skin that the triangulation does not give, as an (m, 2) array."""
         ref = pairs_brute_numpy(x, r, skin)
-        got = self.pairs(x, r, skin)
+        got = self.pairs(x, r, skin, count_misses=False)
         ref_set = {tuple(p) for p in ref.tolist()}
         got_set = {tuple(p) for p in got.tolist()}
         return np.array(sorted(ref_set - got_set), dtype=np.int32).reshape(-1, 2)

@@ -131,5 +131,7 @@ STAGES = [
 WRONG = {
     "no_half_step.py": ["free fall", "spring: second order"],
     "half_step_velocity.py": ["free fall", "spring: second order"],
-    "engine_euler.py": ["engine: free fall", "engine: spring"],
+    # with the half-step start, Euler's update is exact in free fall: only the spring shows it is first order
+    "engine_euler.py": ["engine: spring"],
+    "engine_drift_estimate.py": ["engine: free fall", "engine: spring"],
 }

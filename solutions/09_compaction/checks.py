@@ -24,13 +24,15 @@ def _contacts(x, r):
     return cand[keep], ov[keep]
 
 
-def _backbone(pairs, n, k=3):
-    """The check's own rattler removal (peeling grains with fewer than k contacts)."""
+def _backbone(pairs, n, k=3, fixed_contacts=None):
+    """The check's own rattler removal (peeling grains with fewer than k contacts); fixed_contacts
+    (n,): contacts with walls, which are never removed."""
     keep = np.ones(n, bool)
+    extra = np.zeros(n, int) if fixed_contacts is None else np.asarray(fixed_contacts, int)
     changed = True
     while changed:
         live = pairs[keep[pairs[:, 0]] & keep[pairs[:, 1]]]
-        c = np.bincount(live.ravel(), minlength=n)
+        c = np.bincount(live.ravel(), minlength=n) + extra
         drop = keep & (c < k)
         changed = bool(drop.any())
         keep &= ~drop
@@ -175,7 +177,10 @@ def check_isotropic(ex):
         return Result(False, f"the walls of the returned box feel a mean pressure {p_walls:.4g}, target {target}: "
                              f"do the walls stop (and back off) when the pressure is reached?")
     pairs, ov = _contacts(x, r)
-    keep = _backbone(pairs, len(r))
+    keep = _backbone(pairs, len(r), fixed_contacts=np.sum(gaps < 0, axis=1))
+    if not keep.any():
+        return Result(False, "no grain of the returned sample carries load (every grain has fewer than 3 contacts): "
+                             "the sample is not compacted")
     nij = x[pairs[:, 1]] - x[pairs[:, 0]]
     nij /= np.linalg.norm(nij, axis=1)[:, None]
     f = (KN * ov)[:, None] * nij
@@ -191,7 +196,7 @@ def check_isotropic(ex):
                              f"sample is not at rest. Is the kinetic energy tested before stopping?")
     phi = math.pi * np.sum(r ** 2) / ((box[2] - box[0]) * (box[3] - box[1]))
     live = pairs[keep[pairs[:, 0]] & keep[pairs[:, 1]]]
-    z = 2.0 * len(live) / max(int(keep.sum()), 1)
+    z = (2.0 * len(live) + float(np.sum((gaps < 0)[keep]))) / int(keep.sum())
     if not (PHI_J - 0.05 <= phi <= PHI_J + 0.02):
         return Result(False, f"packing fraction {phi:.3f} at pressure {target}, expected about {PHI_J} (random "
                              f"close packing, a little less near walls)")
