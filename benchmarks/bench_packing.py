@@ -2,11 +2,19 @@
 
     python benchmarks/bench_packing.py            # n = 10k and 100k
     python benchmarks/bench_packing.py --n 2000   # one size, quick
+    python benchmarks/bench_packing.py --n 1000 4000 --compact 0.82   # and the DEM steps to 0.82
 
 Grains: radii uniform in [0.4, 0.6]. For each n the box is square and sized so that n grains
 would fill it at a packing fraction of 0.8; packers that fill the container (grid, front,
 deposit, saturated random) report how many grains they placed. ``run_packers(ns)`` returns
-the rows, so DEM compaction columns can be added next to them.
+the rows.
+
+With ``--compact PHI`` each packing is then compacted by DEM radius growth
+(``demlab.packing.compaction.grow_radii``: frictionless, the same growth rate and time step
+rule for all) to the packing fraction PHI in its own box, and the table gains the DEM steps
+that took, the engine's seconds, the seconds in all (measurements, compile of the first run
+included) and the fraction reached ("jam" when it jammed first). The lecture's point: the
+denser the geometric start, the fewer DEM steps.
 """
 from __future__ import annotations
 
@@ -55,18 +63,62 @@ def run_packers(ns, seed: int = 1, packers=PACKERS):
     return rows
 
 
+def run_packers_and_compact(ns, target: float, seed: int = 1, packers=PACKERS):
+    """run_packers, then each packing grown by DEM to ``target``: adds dem_steps, dem_engine_s,
+    dem_total_s, dem_fraction, dem_jammed to each row."""
+    from demlab import runtime
+    from demlab.packing.compaction import grow_radii
+    runtime.init("cpu")
+    rows = []
+    for n in ns:
+        box = box_for(n)
+        for label, method, kw in packers:
+            kw = {k: (n if v == "n" else v) for k, v in kw.items()}
+            t0 = time.perf_counter()
+            p = pack(method, radius=RADIUS, box=box, seed=seed, **kw)
+            row = {"method": label, "n_target": n, "n": p.n, "seconds": time.perf_counter() - t0,
+                   "fraction": p.fraction, "box": box[2]}
+            res = grow_radii(p, target_fraction=target)
+            row.update(dem_steps=res.steps, dem_engine_s=res.wall_s, dem_total_s=res.total_s,
+                       dem_fraction=res.fraction, dem_jammed=res.jammed, dem_z_bulk=res.z_bulk)
+            rows.append(row)
+            print_row(row, flush=True)
+    return rows
+
+
+def print_header(compact=False):
+    head = f"{'method':<24} {'n (box for)':>11} {'n placed':>9} {'seconds':>9} {'fraction':>9}"
+    if compact:
+        head += f" {'DEM steps':>10} {'engine s':>9} {'total s':>8} {'reached':>8}"
+    print(head)
+
+
+def print_row(r, flush=False):
+    line = f"{r['method']:<24} {r['n_target']:>11} {r['n']:>9} {r['seconds']:>9.2f} {r['fraction']:>9.3f}"
+    if "dem_steps" in r:
+        reached = f"{r['dem_fraction']:.3f}" + (" jam" if r["dem_jammed"] else "")
+        line += f" {r['dem_steps']:>10} {r['dem_engine_s']:>9.2f} {r['dem_total_s']:>8.1f} {reached:>8}"
+    print(line, flush=flush)
+
+
 def print_table(rows):
-    print(f"{'method':<24} {'n (box for)':>11} {'n placed':>9} {'seconds':>9} {'fraction':>9}")
+    print_header(compact=bool(rows) and "dem_steps" in rows[0])
     for r in rows:
-        print(f"{r['method']:<24} {r['n_target']:>11} {r['n']:>9} {r['seconds']:>9.2f} {r['fraction']:>9.3f}")
+        print_row(r)
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, nargs="+", default=[10_000, 100_000], help="sizes to pack")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--compact", type=float, metavar="PHI",
+                    help="then compact each packing by DEM radius growth to this fraction (e.g. 0.82)")
     args = ap.parse_args(argv)
-    print_table(run_packers(args.n, seed=args.seed))
+    if args.compact is None:
+        print_table(run_packers(args.n, seed=args.seed))
+    else:
+        print_header(compact=True)
+        run_packers_and_compact(args.n, args.compact, seed=args.seed)
 
 
 if __name__ == "__main__":

@@ -544,6 +544,11 @@ def case_spring(dt_list, integrator, broadphase, precision):
     return out
 
 
+# dt = t_c / N would make the exit fall at the same phase within a step as the entry, and the
+# first-order errors of the two (the force switches on and off between steps) would cancel
+CONTACT_OFFSET = 0.3
+
+
 def case_restitution(dt_list, integrator, broadphase, precision, e=0.5, kn=1e5, v0=1.0):
     """Head-on impact of two equal grains (pairs far apart), linear spring-dashpot with restitution e:
     the exit relative velocity is e times the entry one, and the contact lasts
@@ -564,7 +569,7 @@ def case_restitution(dt_list, integrator, broadphase, precision, e=0.5, kn=1e5, 
     t_in = g0 / (2 * v0)
     out = []
     for N in dt_list:
-        dt = tc / N
+        dt = tc / (N + CONTACT_OFFSET)
         steps = int(math.ceil((t_in.max() + 1.5 * tc + 0.002 * r / (e * v0)) / dt)) + 2
         s = _scene(x, rr, v, om, Contact(kn=kn, restitution=e), [], (0.0, 0.0), precision)
         st, wall = _run(s, dt, steps, integrator, broadphase)
@@ -596,7 +601,7 @@ def case_oblique(dt_list, integrator, broadphase, precision, mu=0.1, vn=1.0, vt=
     ref = mu * 2.0 * vn
     out = []
     for N in dt_list:
-        dt = tc / N
+        dt = tc / (N + CONTACT_OFFSET)
         steps = int(math.ceil((0.02 * r / vn + 1.5 * tc) / dt)) + 2
         s = _scene(x, rr, v, om, Contact(kn=kn, kt=2.0 / 7.0 * kn, mu=mu), [FLOOR], (0.0, 0.0), precision)
         st, wall = _run(s, dt, steps, integrator, broadphase)

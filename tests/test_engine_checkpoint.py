@@ -87,7 +87,6 @@ def test_a_failed_checkpoint_write_leaves_the_old_file(packing, tmp_path, monkey
     assert sorted(os.listdir(tmp_path)) == ["run.ckpt.npz"]
 
 
-@pytest.mark.slow
 def test_serial_and_parallel_modes_agree_bit_for_bit(packing):
     x, r, v, omega = packing
     scene = friction_scene(x, r, v, omega, neighbor_every=10)

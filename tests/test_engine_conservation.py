@@ -11,8 +11,8 @@ import pytest
 from hypothesis import HealthCheck, Phase, example, given, settings
 from hypothesis import strategies as st
 
-from demlab import Contact, Simulation
-from test_engine_support import FRICTION, box_scene, friction_scene, random_gas
+from demlab import Contact, Run, Scene, Simulation, Wall
+from test_engine_support import FRICTION, box, box_scene, friction_scene, random_gas
 
 # ------------------------------------------------------------------ momentum
 
@@ -108,7 +108,9 @@ def sample_energies(scene, steps, every):
         rows.append([en["kinetic"], en["elastic"], en["dissipated"], en["wall_work"], en["potential"], en["total"]])
         seen.update(tuple(p) for p in sim.contacts()["pairs"].tolist())
 
-    with Simulation(scene) as sim:
+    # one capacity for every gas: the default (from the pairs listed at t = 0) differs by a few
+    # pairs between gases, and an engine with a smaller list cannot serve the next one
+    with Simulation(scene, pair_capacity=256) as sim:
         assert sim.summary()["physics"] == ["normal", "walls"]
         grab(sim)
         sim.run(steps=steps, callback=grab, every=every, check_every=1000)
@@ -139,3 +141,16 @@ def test_damped_gas_energy_never_rises_and_the_books_balance():
     np.testing.assert_allclose(E[:, 0] + E[:, 4] + E[:, 1] + E[:, 2] - E[:, 3], E[:, 5], rtol=1e-12)
     assert np.max(np.abs(E[:, 5] - E[0, 5])) <= 0.01 * e0
     assert np.all(np.diff(E[:, 2]) >= 0)                # dissipation only accumulates
+
+
+def test_a_moving_wall_does_work_and_the_books_still_balance():
+    """The right wall of the box moves in at constant speed through a damped gas: the gas gains the
+    wall's work, and total = KE + elastic + dissipated - wall_work stays put."""
+    x, r, v = random_gas(40, SIDE, seed=13, speed=0.5)
+    walls = box(0.0, 0.0, SIDE, SIDE)
+    walls[3] = Wall.line((SIDE, 0.0), (-1.0, 0.0), velocity=(-0.5, 0.0))
+    scene = Scene(x=x, r=r, v=v, contact=Contact(kn=1.0e3, restitution=0.7), walls=walls, run=Run(dt_factor=0.05))
+    E, _ = sample_energies(scene, steps=6000, every=100)
+    e0 = E[0, 0]
+    assert E[-1, 3] > 0.5 * e0                          # the wall pushed on the gas
+    assert np.max(np.abs(E[:, 5] - E[0, 5])) <= 0.01 * max(e0, E[-1, 3])

@@ -30,16 +30,16 @@ def grain(x, v, dt, integrator="leapfrog", **run):
 def test_free_fall_is_exact_at_whole_steps():
     """Leapfrog started with v_1/2 = v_0 + a_0 dt/2 puts x_k = x_0 + v_0 t + g t^2/2 exactly (a
     constant force: the scheme's error vanishes), and the whole-step velocity v_0 + g t."""
-    x0, v0, dt = np.array([3.0, 100.0]), np.array([1.5, 2.0]), 1e-3
+    x0, v0, dt = np.array([[3.0, 100.0], [10.0, 50.0]]), np.array([[1.5, 2.0], [-1.0, 0.0]]), 1e-3
     g = np.array([0.0, -G])
     rows = []
-    with Simulation(grain([x0], [v0], dt)) as sim:
+    with Simulation(grain(x0, v0, dt)) as sim:
         sim.run(steps=2000, callback=lambda s: rows.append(s.state()), every=100)
     assert len(rows) == 20
     for s in rows:
         t = s["t"]
-        np.testing.assert_allclose(s["x"][0], x0 + v0 * t + 0.5 * g * t * t, rtol=1e-12, atol=1e-12)
-        np.testing.assert_allclose(s["v"][0], v0 + g * t, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(s["x"], x0 + v0 * t + 0.5 * g * t * t, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(s["v"], v0 + g * t, rtol=1e-12, atol=1e-12)
     assert rows[-1]["t"] == pytest.approx(2.0, rel=1e-12)
 
 
@@ -81,7 +81,7 @@ def test_convergence_order_on_a_wall_spring(spring_errors, name, order):
     errs = [e for e, _ in spring_errors[name]]
     ratios = [errs[k] / errs[k + 1] for k in range(len(errs) - 1)]
     for q in ratios:                               # halving dt divides the error by 2^order
-        assert q == pytest.approx(2.0 ** order, rel=0.15), f"{name}: error ratios {ratios}"
+        assert q == pytest.approx(2.0 ** order, rel=0.05), f"{name}: error ratios {ratios}"
     amplitude = 1.0 / OMEGA
     assert errs[-1] < (1e-3 if order == 2 else 2e-2) * amplitude
 

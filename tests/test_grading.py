@@ -136,20 +136,24 @@ def test_every_stage_can_be_failed_and_every_wrong_file_is_listed():
         assert covered == set(names), f"{lesson}: no wrong answer fails {set(names) - covered}"
 
 
-def test_exercise_decorator_turns_a_stub_into_a_python_error(tmp_path):
+def _import(name, path, monkeypatch):
+    spec = importlib.util.spec_from_file_location(name, path)
+    mod = importlib.util.module_from_spec(spec)
+    monkeypatch.setitem(sys.modules, name, mod)     # as `import` does: inspect finds the source there
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_exercise_decorator_turns_a_stub_into_a_python_error(tmp_path, monkeypatch):
     p = tmp_path / "mod_stub.py"
     p.write_text("class Model:\n    def force(self, d):\n        raise NotImplementedError(\"write F = -k d\")\n")
-    spec = importlib.util.spec_from_file_location("mod_stub", p)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    mod = _import("mod_stub", p, monkeypatch)
     cls = exercise(mod.Model)
     with pytest.raises(NotImplementedError, match=r"Model.force: write F = -k d"):
         cls()
     done = tmp_path / "mod_done.py"
     done.write_text("class Model:\n    def force(self, d):\n        return -d\n")
-    spec = importlib.util.spec_from_file_location("mod_done", done)
-    mod2 = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod2)
+    mod2 = _import("mod_done", done, monkeypatch)
     assert exercise(mod2.Model)().force(2) == -2
 
 

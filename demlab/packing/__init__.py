@@ -97,7 +97,10 @@ def size_report(r: np.ndarray, dist: Distribution) -> dict:
 
 def _request(method, n, radius, box, seed, fraction, saturate, container) -> Request:
     """Validate the common keys and build the Request (every error names its field)."""
-    dist = as_distribution(radius)
+    try:
+        dist = as_distribution(radius)
+    except SceneError as e:      # the distributions name their field "radius...": it is the packing's
+        raise SceneError(f"packing.{e}") from None
     cont = as_container(box, container)
     if n is not None:
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)):

@@ -272,6 +272,13 @@ def _simulation(packing, contact, density, walls, gravity, dt_factor, neighbor_e
     return Simulation(scene), dt
 
 
+def _kinetic(scene, st) -> float:
+    """Kinetic energy (translation and rotation) of the mobile grains: Simulation.energies()'s
+    kinetic term, from a state already read (energies() would read the contacts again)."""
+    v, om, mobile = st["v"], st["omega"], ~scene.fixed
+    return 0.5 * float(np.sum((scene.m * np.einsum("ij,ij->i", v, v) + scene.inertia * om ** 2)[mobile]))
+
+
 def _drag(sim, factor: float) -> None:
     """Background viscous damping: multiply every grain's (half-step) velocity by ``factor``.
 
@@ -311,14 +318,15 @@ class _Protocol:
         self.sim, self.dt = _simulation(packing, contact, density, walls, gravity, dt_factor)
         self.history = []
 
-    def measure(self, container, extra=None):
-        """Contacts, stress and energies now (one row of the history)."""
+    def measure(self, container, extra=None, moving_walls=False):
+        """Contacts, stress and kinetic energy now (one row of the history). Each engine read is a
+        kernel launch (about a millisecond): read each thing once."""
         sim = self.sim
         st = sim.state()
         ct = sim.contacts()
-        walls = sim.walls_now()
+        walls = sim.walls_now() if moving_walls else self.walls
         sigma = love_weber_stress(st["x"], self.r, ct, walls, container.area)
-        ke = sim.energies()["kinetic"]
+        ke = _kinetic(sim.scene, st)
         row = dict(step=sim.steps_done, fraction=math.pi * float(np.sum(self.r ** 2)) / container.area,
                    pressure=0.5 * float(np.trace(sigma)), kinetic=ke)
         if extra:
@@ -327,7 +335,8 @@ class _Protocol:
         return st, ct, walls, sigma, row
 
     def result(self, container, converged, jammed, reason, bulk_window=None, fraction=None, wall_pressure=None):
-        st, ct, walls, sigma, row = self.measure(container)
+        st, ct, walls, sigma, row = self.measure(container, moving_walls=True)
+        row["kinetic"] = self.sim.energies()["kinetic"]
         x = st["x"]
         keep_bulk = _in_window(x, bulk_window) if bulk_window is not None else None
         z, z_nr, z_bulk, n_ratt = _coordinations(len(self.r), ct, keep_bulk, self.min_contacts)
@@ -354,7 +363,7 @@ def _over_budget(name, steps, max_steps, what):
 
 # ------------------------------------------------------------------ isotropic: radius growth
 def grow_radii(packing: Packing, target_fraction: float = 0.84, *, contact: Contact | None = None,
-               density: float = 1.0, growth_rate: float = 2e-5, grow_every: int = 10, check_every: int = 100,
+               density: float = 1.0, growth_rate: float = 2e-5, grow_every: int = 25, check_every: int = 100,
                jam_pressure: float = 1e-3, drag: float = 1e-3, relax_drag: float = 1e-2, ke_tol: float = 1e-4, dt_factor: float = 0.1,
                max_steps: int = 1_000_000) -> CompactionResult:
     """Isotropic compaction by growing every radius by the same factor in a fixed container.
@@ -443,18 +452,20 @@ def grow_radii(packing: Packing, target_fraction: float = 0.84, *, contact: Cont
 
 # ------------------------------------------------------------------ isotropic: servo-controlled walls
 def compact_to_pressure(packing: Packing, pressure: float, *, contact: Contact | None = None, density: float = 1.0,
-                        tolerance: float = 0.02, gain: float = 0.3, inertial_number: float = 1e-3, chunk: int = 50,
+                        tolerance: float = 0.02, wall_tolerance: float = 0.1, gain: float = 0.5, inertial_number: float = 1e-2, chunk: int = 50,
                         drag: float = 1e-3, ke_tol: float = 1e-4, dt_factor: float = 0.1, max_steps: int = 1_000_000) -> CompactionResult:
     """Isotropic compaction of a box by four walls driven to a target ``pressure`` (force per length).
 
     Each chunk, every wall moves along its normal at u = gain (P L - F) / (K chunk dt), with F
     the normal force the grains exert on it (Simulation.wall_forces), L its length between the
-    two walls across it, and K = kn n_c d / L_across the stiffness of n_c chains of contacts in
-    series across the box; |u| is capped so that the compaction stays quasi-static: strain rate
-    x d sqrt(density / P) <= inertial_number. Stops when every wall pressure is within
-    ``tolerance`` (relative) of the target with the grains at rest (kinetic energy per grain below
-    ke_tol x (P d)^2 / kn, the elastic energy scale of a contact at that pressure). drag: the
-    background damping of ``grow_radii``.
+    two walls across it, and K = kn n_c the stiffness of its n_c contacts (the stiffest, first
+    response: gain < 1 cannot overshoot); |u| is capped so that the compaction stays
+    quasi-static: strain rate x d sqrt(density / P) <= inertial_number. Stops when the mean
+    wall pressure is within ``tolerance`` (relative) of the target, every wall within
+    ``wall_tolerance`` (a frictionless packing resists shear so little that the servo evens out
+    the walls only slowly), and the grains at rest: kinetic energy over the box area (the
+    kinetic part of the mean stress) below ke_tol x P. drag: the background damping of
+    ``grow_radii``.
     """
     name = "compact_to_pressure"
     _check_packing(packing, name)
@@ -471,7 +482,6 @@ def compact_to_pressure(packing: Packing, pressure: float, *, contact: Contact |
         sim, kn = proto.sim, contact.kn
         r = proto.r
         dmean = 2.0 * float(np.mean(r))
-        ke_max = ke_tol * len(r) * (P * dmean) ** 2 / kn
         rho = float(np.mean(density))
         normals = np.array([w.normal for w in walls])
         while True:
@@ -482,18 +492,26 @@ def compact_to_pressure(packing: Packing, pressure: float, *, contact: Contact |
             width, height = x1 - x0, y1 - y0
             length = np.array([width, height, width, height])       # each wall's length
             across = np.array([height, width, height, width])       # the distance to the facing wall
-            load = -np.einsum("wi,wi->w", sim.wall_forces(), normals)
-            pw = load / length
             cont = Box(*box)
-            _, ct, _, _, row = proto.measure(cont, {"wall_pressure": pw.tolist()})
-            n_c = np.bincount(ct["wall_pairs"][:, 1], minlength=4) if len(ct["wall_pairs"]) else np.zeros(4)
-            if np.all(np.abs(pw - P) <= tol * P) and row["kinetic"] < ke_max:
+            _, ct, _, _, row = proto.measure(cont, moving_walls=True)
+            wp = ct["wall_pairs"]
+            # normal load on each (line) wall: the sum of its contact forces, as wall_forces() gives
+            load = np.bincount(wp[:, 1], weights=ct["wall_fn"], minlength=4) if len(wp) else np.zeros(4)
+            n_c = np.bincount(wp[:, 1], minlength=4) if len(wp) else np.zeros(4)
+            pw = load / length
+            row["wall_pressure"] = pw.tolist()
+            if abs(pw.mean() - P) <= tol * P and np.all(np.abs(pw - P) <= wall_tolerance * P) and \
+                    row["kinetic"] < ke_tol * P * cont.area:
                 for k in range(4):
                     sim.set_wall_velocity(k, (0.0, 0.0))
-                res = proto.result(cont, True, False, f"wall pressures within {tol:.0%} of {P:g}, grains at rest",
-                                   bulk_window=_inset(box, 2.0 * dmean), wall_pressure=pw)
+                measured = -np.einsum("wi,wi->w", sim.wall_forces(), normals) / length
+                res = proto.result(cont, True, False, f"mean wall pressure within {tol:.0%} of {P:g} (each wall "
+                                   f"within {wall_tolerance:.0%}), grains at rest",
+                                   bulk_window=_inset(box, 2.0 * dmean), wall_pressure=measured)
                 return res
-            stiffness = kn * np.maximum(n_c, 1) * dmean / across
+            # the wall's own contacts respond first and stiffest (kn each): a gain below 1 on
+            # that stiffness cannot overshoot, the bulk then follows
+            stiffness = kn * np.maximum(n_c, 1)
             u = gain * (P * length - load) / (stiffness * chunk * proto.dt)
             u_max = inertial_number * 0.5 * across / dmean * math.sqrt(P / rho)
             u = np.clip(u, -u_max, u_max)
@@ -502,7 +520,7 @@ def compact_to_pressure(packing: Packing, pressure: float, *, contact: Contact |
             if sim.steps_done >= max_steps:
                 _over_budget(name, sim.steps_done, max_steps,
                              f"wall pressures {np.round(pw, 4).tolist()} against {P:g}, kinetic energy "
-                             f"{row['kinetic']:.3g} (at rest below {ke_max:.3g})")
+                             f"{row['kinetic']:.3g} (at rest below {ke_tol * P * cont.area:.3g})")
     finally:
         proto.close()
 

@@ -6,7 +6,7 @@ and friction drags the grains along. (A rotating drum needs a wall whose velocit
 constant-velocity walls cannot give; the belt-driven box below is its unrolled analogue.)
 
 - make_conveyor: grains dropped on a belt are carried at the belt's speed once friction has
-  brought them up to it.
+  brought them up to it (with rolling resistance; a lone disk without it rolls at V/3).
 - make_drum: a box whose floor is a belt moving towards one end wall. Grains are dragged
   along the floor, pile against the far wall, and avalanche back along the free surface: the
   steady "rolling" circulation of a half-filled rotating drum, belt for drum wall. A mixture of
@@ -26,16 +26,21 @@ SMALL, LARGE = 0.35, 0.7   # the drum's mixture: radii in ratio 2, equal areas o
 
 
 def make_conveyor(speed: float = 2.0, length: float = 20.0, height: float = 2.0, n: int | None = None,
-                  mu: float = 0.5, seed: int = 1, duration: float = 4.0) -> Scene:
-    """A layer `length` x `height` of grains resting on a belt moving at `speed` (to +x)."""
+                  mu: float = 0.5, mu_roll: float = 0.3, seed: int = 1, duration: float = 4.0) -> Scene:
+    """A layer `length` x `height` of grains resting on a belt moving at `speed` (to +x).
+
+    Round grains without rolling resistance roll on a belt instead of riding it (a lone disk
+    ends at a third of the belt's speed, v + omega r = V with r omega = 2 v); rolling resistance
+    (default mu_roll = 0.3) locks them, so the layer travels at the belt's speed as on a real
+    conveyor."""
     speed = positive(speed, "conveyor speed", "a belt speed, e.g. 2 (grain diameters per time unit)")
     length = positive(length, "conveyor length", "e.g. 20")
     height = positive(height, "conveyor height", "e.g. 2")
     n = grains_for(length * height) if n is None else int(n)
     packing = dict(n=n, radius=list(RADIUS), box=[0.0, 0.0, length, round(1.6 * height + 4.0, 6)], seed=int(seed))
     belt = Wall.line((0.0, 0.0), (0.0, 1.0), velocity=(speed, 0.0))
-    return packed_scene("deposit", packing, contact=material(mu), walls=[belt], run=run_settings(duration),
-                        name="conveyor")
+    return packed_scene("deposit", packing, contact=material(mu, mu_roll), walls=[belt],
+                        run=run_settings(duration), name="conveyor")
 
 
 def make_drum(speed: float = 3.0, length: float = 30.0, height: float = 9.0, n: int | None = None,

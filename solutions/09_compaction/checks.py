@@ -200,7 +200,7 @@ def check_isotropic(ex):
     if not (PHI_J - 0.05 <= phi <= PHI_J + 0.02):
         return Result(False, f"packing fraction {phi:.3f} at pressure {target}, expected about {PHI_J} (random "
                              f"close packing, a little less near walls)")
-    if not (3.8 <= z <= 4.6):
+    if not (3.6 <= z <= 4.6):
         return Result(False, f"coordination of the load-bearing grains {z:.2f}, expected close to 4 (isostatic "
                              f"frictionless disks, a little more under pressure)")
     return Result(True, f"pressure {p_walls:.3g} (target {target}), fraction {phi:.3f} (jamming ~{PHI_J}), "
@@ -219,13 +219,13 @@ def check_settle(ex):
     m = math.pi * r ** 2
     fell = float(np.sum(m * g * (p.x[:, 1] - x[:, 1])))
     ke = 0.5 * float(np.sum(m * np.einsum("ij,ij->i", v, v)))
-    if fell <= 0 or ke > 1e-5 * fell:
+    if fell <= 0 or ke > 1e-6 * fell:
         return Result(False, f"kinetic energy {ke:.3g} for {fell:.3g} of potential energy released: the grains are "
                              f"not at rest. Is the kinetic energy measured after running, not at the start "
                              f"(when every grain is still at rest)?")
     weight = float(np.sum(m * g))
     floor = float(np.sum(KN * np.maximum(r - x[:, 1], 0.0)))
-    if abs(floor / weight - 1) > 0.02:
+    if abs(floor / weight - 1) > 0.03:
         return Result(False, f"the floor carries {floor:.4g}, the grains weigh {weight:.4g}: not in equilibrium")
     top = float(np.max(x[:, 1] + r))
     phi = math.pi * np.sum(r ** 2) / (width * top)

@@ -129,7 +129,7 @@ def compact_isotropic(x, r, box, pressure, kn=1.0e4, gain=0.3, speed=0.3, chunk=
 def settle(x, r, width, gravity=10.0, kn=1.0e4, chunk=500, max_chunks=200):
     """Compaction under gravity (compaction gravitaire): frictionless grains (restitution 0.2) fall
     into a container with a floor at y = 0 and walls at x = 0 and x = width, until they are at
-    rest: stop when the kinetic energy is below 1e-6 of the potential energy the grains have lost
+    rest: stop when the kinetic energy is below 1e-7 of the potential energy the grains have lost
     since the start (measure after each chunk of `chunk` steps, never before the first).
 
     Returns (x, v): the final centres and velocities. Raise RuntimeError if max_chunks are not
@@ -148,7 +148,7 @@ def settle(x, r, width, gravity=10.0, kn=1.0e4, chunk=500, max_chunks=200):
         for _ in range(max_chunks):
             sim.step(chunk)
             e = sim.energies()
-            if e["kinetic"] < 1e-6 * (pe0 - e["potential"]):
+            if e["kinetic"] < 1e-7 * (pe0 - e["potential"]):
                 s = sim.state()
                 return s["x"], s["v"]
     raise RuntimeError(f"settle: the grains are not at rest after {max_chunks} chunks of {chunk} steps; fix: more "
