@@ -78,6 +78,12 @@ def run_packers_and_compact(ns, target: float, seed: int = 1, packers=PACKERS):
             p = pack(method, radius=RADIUS, box=box, seed=seed, **kw)
             row = {"method": label, "n_target": n, "n": p.n, "seconds": time.perf_counter() - t0,
                    "fraction": p.fraction, "box": box[2]}
+            if p.fraction >= target:        # already there: no DEM needed
+                row.update(dem_steps=0, dem_engine_s=0.0, dem_total_s=0.0, dem_fraction=p.fraction,
+                           dem_jammed=False, dem_z_bulk=None)
+                rows.append(row)
+                print_row(row, flush=True)
+                continue
             res = grow_radii(p, target_fraction=target)
             row.update(dem_steps=res.steps, dem_engine_s=res.wall_s, dem_total_s=res.total_s,
                        dem_fraction=res.fraction, dem_jammed=res.jammed, dem_z_bulk=res.z_bulk)

@@ -59,7 +59,8 @@ class Config:
 
     def key(self):
         return (self.law.key(), self.damping, self.tdamping, type(self.integrator), id(type(self.integrator)),
-                type(self.broadphase), self.walls, self.gravity, self.precision, self.energy)
+                getattr(self.integrator, "cache_key", None), type(self.broadphase),
+                getattr(self.broadphase, "cache_key", None), self.walls, self.gravity, self.precision, self.energy)
 
     def physics(self):
         out = self.law.physics()
@@ -108,8 +109,8 @@ class Engine:
             self.wall_kind = ti.field(ti.i32)
             self.wall_p, self.wall_q, self.wall_v = vec(), vec(), vec()
             fb.dense(ti.i, W).place(self.wall_kind, self.wall_p, self.wall_q, self.wall_v)
-            self.wfn = sca()
-            fb.dense(ti.i, N * W).place(self.wfn)
+            self.wfn, self.wft = sca(), sca()
+            fb.dense(ti.i, N * W).place(self.wfn, self.wft)
             if cfg.friction:
                 self.wdt = sca()
                 fb.dense(ti.i, N * W).place(self.wdt)
@@ -312,10 +313,13 @@ class Engine:
                 d = self.x[j] - self.x[i]
                 dist = d.norm()
                 dn = dist - self.r[i] - self.r[j]
-                if dn < 0.0:
+                # two fixed grains never interact (their reduced mass is infinite)
+                if dn < 0.0 and self.inv_m[i] + self.inv_m[j] > 0.0:
                     n = d / dist
                     t = ti.Vector([-n[1], n[0]])
-                    ri, rj = self.r[i], self.r[j]
+                    # lever arms to one contact point, mid-overlap: r_i + r_j + delta_n = |x_j - x_i|,
+                    # so the pair exerts no net torque and angular momentum is conserved
+                    ri, rj = self.r[i] + 0.5 * dn, self.r[j] + 0.5 * dn
                     vrel = self.v_est[i] - self.v_est[j]
                     vn = -vrel.dot(n)
                     vt = vrel.dot(t) + self.om_est[i] * ri + self.om_est[j] * rj
@@ -325,10 +329,12 @@ class Engine:
                         ht = self.pair_dt[q]
                     if ti.static(self.cfg.rolling):
                         hr = self.pair_dr[q]
+                    r_eff = self.r[i] * self.r[j] / (self.r[i] + self.r[j])
                     fn, ft, mr, ht, hr, diss = self.contact(dn, vn, du, vt, self.dth[i] - self.dth[j], ht, hr,
-                                                            self.m_eff(i, j), ri * rj / (ri + rj))
+                                                            self.m_eff(i, j), r_eff)
                     self.pf[q] = -fn * n + ft * t
                     self.pft[q] = ft
+                    self.parm[q] = 0.5 * dn
                     self.pfn[q] = fn
                     if ti.static(self.cfg.friction):
                         self.pair_dt[q] = ht
@@ -337,8 +343,9 @@ class Engine:
                         self.pmr[q] = mr
                     if ti.static(self.cfg.energy):
                         self.pdiss[q] = diss
-                    if -dn > self.prm[Engine.OVERLAPF] * ti.min(ri, rj):
-                        self.fault(OVERLAP, i, j, -dn / ti.min(ri, rj))
+                    rmin = ti.min(self.r[i], self.r[j])
+                    if -dn > self.prm[Engine.OVERLAPF] * rmin:
+                        self.fault(OVERLAP, i, j, -dn / rmin)
                 else:
                     self.pf[q] = ti.Vector([0.0, 0.0])
                     self.pft[q] = 0.0
@@ -395,6 +402,7 @@ class Engine:
             tq = ri * ft + mr
             work = f.dot(vw) * dt
             self.wfn[k] = fn
+            self.wft[k] = ft
             if ti.static(self.cfg.friction):
                 self.wdt[k] = ht
             if ti.static(self.cfg.rolling):
@@ -403,6 +411,7 @@ class Engine:
                 self.fault(OVERLAP, i, -1 - w, -dn / ri)
         elif self.wfn[k] != 0.0:      # the contact just opened: reset its springs (once)
             self.wfn[k] = 0.0
+            self.wft[k] = 0.0
             if ti.static(self.cfg.friction):
                 diss += 0.5 * self.prm[Engine.KT] * self.wdt[k] ** 2
                 self.wdt[k] = 0.0
@@ -428,7 +437,7 @@ class Engine:
                     if c > 0:
                         q = c - 1
                         f += self.pf[q]
-                        tq += ri * self.pft[q]
+                        tq += (ri + self.parm[q]) * self.pft[q]
                         if ti.static(self.cfg.rolling):
                             tq += self.pmr[q]
                         if ti.static(self.cfg.energy):
@@ -436,7 +445,7 @@ class Engine:
                     else:
                         q = -c - 1
                         f -= self.pf[q]
-                        tq += ri * self.pft[q]
+                        tq += (ri + self.parm[q]) * self.pft[q]
                         if ti.static(self.cfg.rolling):
                             tq -= self.pmr[q]
                         if ti.static(self.cfg.energy):
@@ -450,9 +459,11 @@ class Engine:
                         diss += dw
                         work += ww
                     if ti.static(self.cfg.energy):
-                        self.e_wall[i] += work
+                        if self.st[Engine.PRIME] == 0:
+                            self.e_wall[i] += work
                 if ti.static(self.cfg.energy):
-                    self.e_diss[i] += diss
+                    if self.st[Engine.PRIME] == 0:      # no time passes in the first force pass
+                        self.e_diss[i] += diss
                 acc = f * self.inv_m[i]
                 alpha = tq * self.inv_I[i]
                 if not (ti.abs(acc[0]) < 1e300 and ti.abs(acc[1]) < 1e300 and ti.abs(alpha) < 1e300):
@@ -500,7 +511,8 @@ class Engine:
 
 
 # ---------------------------------------------------------------------- the pool
-_pool: dict = {}
+_pool: dict = {}      # config key -> idle engines
+_idle: list = []      # every idle engine, oldest first
 POOL_SIZE = 4
 
 
@@ -511,25 +523,36 @@ def acquire(cfg: Config, N: int, P: int, C: int, W: int) -> Engine:
     for k, eng in enumerate(bucket):
         if eng.N_cap >= N and eng.P >= P and eng.C >= C and eng.W == W and eng.N_cap <= 4 * max(N, 64):
             bucket.pop(k)
-            # adopt the caller's objects: same classes, so the compiled code is the same
+            _idle.remove(eng)
             return eng
     return Engine(cfg, N, P, C, W)
 
 
 def release(eng: Engine) -> None:
-    """Give an engine back: kept for reuse (its kernels stay compiled) or destroyed."""
-    bucket = _pool.setdefault(eng.cfg.key(), [])
-    bucket.append(eng)
-    total = sum(len(b) for b in _pool.values())
-    if total > POOL_SIZE:
-        for b in _pool.values():
-            if b:
-                b.pop(0).destroy()
-                break
+    """Give an engine back: kept for reuse (its kernels stay compiled); beyond POOL_SIZE idle
+    engines the one idle longest is destroyed (its memory given back)."""
+    if any(e is eng for e in _idle):
+        return
+    _pool.setdefault(eng.cfg.key(), []).append(eng)
+    _idle.append(eng)
+    while len(_idle) > POOL_SIZE:
+        old = _idle.pop(0)
+        for bucket in _pool.values():
+            if any(e is old for e in bucket):
+                bucket[:] = [e for e in bucket if e is not old]
+        old.destroy()
+
+
+def discard(eng: Engine) -> None:
+    """Destroy an engine now (idle or not): it leaves the pool and its memory is given back."""
+    for bucket in _pool.values():
+        bucket[:] = [e for e in bucket if e is not eng]
+    _idle[:] = [e for e in _idle if e is not eng]
+    eng.destroy()
 
 
 def clear_pool() -> None:
-    for b in _pool.values():
-        for eng in b:
-            eng.destroy()
+    for eng in _idle:
+        eng.destroy()
     _pool.clear()
+    _idle.clear()

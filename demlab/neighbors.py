@@ -21,8 +21,8 @@ def allocate(e, fb, N, P):
     fb.dense(ti.i, N).place(e.nb_count, e.jcount, e.jfill)
     e.pair_i, e.pair_j, e.old_j = ti.field(ti.i32), ti.field(ti.i32), ti.field(ti.i32)
     e.pf = ti.Vector.field(2, fp)
-    e.pft, e.pfn = ti.field(fp), ti.field(fp)
-    fb.dense(ti.i, P).place(e.pair_i, e.pair_j, e.old_j, e.pf, e.pft, e.pfn)
+    e.pft, e.pfn, e.parm = ti.field(fp), ti.field(fp), ti.field(fp)
+    fb.dense(ti.i, P).place(e.pair_i, e.pair_j, e.old_j, e.pf, e.pft, e.pfn, e.parm)
     if e.cfg.energy:
         e.pdiss = ti.field(ti.f64)
         fb.dense(ti.i, P).place(e.pdiss)

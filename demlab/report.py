@@ -28,7 +28,7 @@ import math
 import os
 import sys
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -150,8 +150,10 @@ CAMPAIGN = [
     CampaignCase("size_ratio", "big grain on a bed of grains 20x smaller (3 rows)", size_ratio_bed, steps=2000),
     CampaignCase("overdamped", "stack, zeta = 2 (gamma_n constant)",
                  lambda: stack(2, contact=Contact(kn=1e5, gamma_n=_zeta_gamma(2.0, M_HALF, 1e5)))),
-    CampaignCase("kt_ge_kn", "stack with friction, k_t = k_n, mu = 5 (no slip): rotation fastest",
-                 lambda: stack(2, contact=Contact(kn=1e5, kt=1e5, mu=5.0), v=[[0.0, 0.0], [1e-3, 0.0]])),
+    # one grain: a grain balanced on another with friction is an inverted pendulum (it rolls off)
+    CampaignCase("kt_ge_kn", "grain on a floor with friction, k_t = k_n, mu = 5 (no slip), rolling at 1e-3: "
+                 "the tangential-rotational mode is the fastest",
+                 lambda: stack(1, contact=Contact(kn=1e5, kt=1e5, mu=5.0), v=[[1e-3, 0.0]])),
     CampaignCase("dense", "compressed hexagonal crystal held by fixed grains, 6 contacts per grain", hex_box, steps=3000),
     CampaignCase("impact", "grain hitting a floor at v = 0.4 r omega_n (tunnelling guard)", impact, steps=300),
     CampaignCase("undamped_long", "stack, no damping, 10^6 steps", lambda: stack(2), long_steps=1_000_000, slow=True),
@@ -234,6 +236,11 @@ def _jacobians(scene):
         if c.friction:
             rows.append((jt, c.kt, dmp.gamma_host(dt_mode, dt_coef, m_eff, c.kt)))
 
+    def add_roll(jr, r_eff):
+        if c.rolling:
+            kr = c.k_roll if c.k_roll is not None else (c.kt if c.friction else c.kn) * r_eff ** 2
+            rows.append((jr, kr, 0.0))
+
     pairs = pairs_brute_numpy(scene.x, scene.r, 0.0)
     for i, j in pairs:
         if scene.fixed[i] and scene.fixed[j]:
@@ -246,6 +253,9 @@ def _jacobians(scene):
         jt[3 * i:3 * i + 2], jt[3 * j:3 * j + 2] = t, -t
         jt[3 * i + 2], jt[3 * j + 2] = scene.r[i], scene.r[j]
         add(jn, jt, 1.0 / (inv[i] + inv[j]))
+        jr = np.zeros(3 * n)
+        jr[3 * i + 2], jr[3 * j + 2] = 1.0, -1.0
+        add_roll(jr, scene.r[i] * scene.r[j] / (scene.r[i] + scene.r[j]))
     if scene.walls:
         gaps = wall_gaps(scene.x, scene.r, scene.walls)
         for i, w in zip(*np.nonzero(gaps < 0)):
@@ -262,12 +272,21 @@ def _jacobians(scene):
             jn[3 * i:3 * i + 2] = -nrm
             jt[3 * i:3 * i + 2], jt[3 * i + 2] = t, scene.r[i]
             add(jn, jt, m[i])
+            jr = np.zeros(3 * n)
+            jr[3 * i + 2] = 1.0
+            add_roll(jr, scene.r[i])
     return rows
+
+
+# a free mode (a disk rolling without rolling resistance) is a double eigenvalue 1 that round-off
+# splits by ~1e-8: not an instability
+RADIUS_TOL = 1e-6
 
 
 def linear_limit(scene, tunnel_fraction=0.5):
     """The exact stability limit of the lecture's leapfrog for the scene linearised about its start
-    (contacts present then, their springs and dashpots; geometric stiffness neglected), and the
+    (contacts present then: normal, tangential and rolling springs, their dashpots; geometric
+    stiffness and Coulomb slip neglected), and the
     tunnelling guard tunnel_fraction r / |v|. Independent of demlab.stability.
 
     Undamped: dt = 2 / omega_max with omega_max^2 the largest eigenvalue of M^-1 K. Damped: the
@@ -309,13 +328,13 @@ def linear_limit(scene, tunnel_fraction=0.5):
 
     # the first h where the radius exceeds 1: scan up to the undamped limit, then bisect
     hs = undamped * np.linspace(0.02, 1.0, 50)
-    bad = next((k for k, h in enumerate(hs) if radius(h) > 1.0 + 1e-9), None)
+    bad = next((k for k, h in enumerate(hs) if radius(h) > 1.0 + RADIUS_TOL), None)
     if bad is None:
         return min(undamped, travel)
     lo, hi = (hs[bad - 1] if bad else 0.0), hs[bad]
     for _ in range(40):
         mid = 0.5 * (lo + hi)
-        if radius(mid) > 1.0 + 1e-9:
+        if radius(mid) > 1.0 + RADIUS_TOL:
             hi = mid
         else:
             lo = mid
@@ -398,6 +417,10 @@ def long_run(scene, dt, steps, chunks=20):
             dx = max(dx, float(np.abs(sim.state()["x"] - x1).max()) / float(scene.r.min()))
         wall = sim.wall_s
         steps_done = sim.steps_done
+    from .stability import damping_of
+    (dn, _), (dtm, _) = damping_of(scene.contact)
+    if dn != 0 or dtm != 0 or scene.contact.friction:
+        de = math.nan     # dissipative: the balance is the engine's first-order bookkeeping, not a drift
     return dict(long_steps=steps_done, energy_drift=de, position_drift=dx, long_wall_s=wall,
                 first_move=float(np.abs(x1 - x0).max()) / float(scene.r.min()))
 
@@ -416,7 +439,8 @@ def campaign_markdown(results) -> str:
                   "|---|---|---|---|---|"]
         for res in longs:
             d = res.long
-            lines.append(f"| {res.name} | {d['long_steps']:,} | {d['long_wall_s']:.2f} | {d['energy_drift']:.2e} | "
+            de = "n/a (dissipative)" if math.isnan(d["energy_drift"]) else f"{d['energy_drift']:.2e}"
+            lines.append(f"| {res.name} | {d['long_steps']:,} | {d['long_wall_s']:.2f} | {de} | "
                          f"{d['position_drift']:.2e} |")
     return "\n".join(lines)
 
@@ -791,9 +815,11 @@ def order_summary(records) -> str:
 
 
 def plot(records, path):
-    """Log-log error against wall time, one panel per case, one line per series."""
+    """Log-log error against wall time, one panel per case, one line per series (coarse to fine dt;
+    the wall times of these small runs, under a millisecond, are noisy)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
+    from matplotlib.ticker import NullFormatter
     cases = list(dict.fromkeys(r.case for r in records))
     ncol = 3
     nrow = int(math.ceil(len(cases) / ncol))
@@ -806,7 +832,7 @@ def plot(records, path):
             if r.case == case:
                 series.setdefault((r.integrator, r.broadphase, r.precision), []).append(r)
         for (integ, bp, prec), recs in series.items():
-            recs = sorted(recs, key=lambda q: q.wall_s)
+            recs = sorted(recs, key=lambda q: -q.dt)       # a line from the coarsest dt to the finest
             t = [max(q.wall_s, 1e-6) for q in recs]
             e = [max(q.error, 1e-17) for q in recs]
             label = integ if case == "rsa" else f"{integ} {bp} {prec}"
@@ -815,6 +841,8 @@ def plot(records, path):
         ax.set_xlabel("wall time (s)", fontsize=8)
         ax.set_ylabel("relative error", fontsize=8)
         ax.tick_params(labelsize=7)
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.yaxis.set_minor_formatter(NullFormatter())
         ax.grid(True, which="both", lw=0.3, alpha=0.5)
         ax.legend(fontsize=6)
     fig.suptitle(f"demlab: error against run time ({COPIES} independent copies per run)", fontsize=11)

@@ -15,6 +15,7 @@ Masses are areal (2D disks): m = density pi r^2, I = m r^2 / 2. Units are the us
 from __future__ import annotations
 
 import math
+import numbers
 import os
 import tomllib
 from dataclasses import dataclass, field, fields, asdict
@@ -146,6 +147,11 @@ class Scene:
             bad = np.flatnonzero(~np.isfinite(a).reshape(n, -1).all(axis=1))
             if len(bad):
                 raise SceneError(f"particles.{name} of grain {bad[0]} is not finite ({a[bad[0]]}); fix: give finite numbers")
+        moving_fixed = np.flatnonzero(self.fixed & ((np.abs(self.v).sum(axis=1) > 0) | (self.omega != 0)))
+        if len(moving_fixed):
+            g = moving_fixed[0]
+            raise SceneError(f"particles: grain {g} is fixed but has a velocity or a spin; fix: give fixed grains "
+                             f"v = [0, 0] and omega = 0 (a moving boundary is a wall with a velocity)")
         bad = np.flatnonzero(r <= 0)
         if len(bad):
             raise SceneError(f"particles.r of grain {bad[0]} is {r[bad[0]]}: radii must be > 0; fix: give a positive radius")
@@ -184,9 +190,18 @@ class Scene:
             raise SceneError("contact: gamma_t and gamma_t_mass both set the tangential damping; fix: keep one")
         if c.k_roll is not None:
             _positive(c.k_roll, "contact.k_roll", "e.g. omit it (default kt r*^2)")
+            if not c.mu_roll:
+                raise SceneError("contact.k_roll is set but mu_roll is not; fix: give mu_roll > 0, or drop k_roll")
 
     def _validate_run(self):
         u = self.run
+        for k in ("dt", "dt_factor", "duration", "steps", "neighbor_every", "skin", "output_every", "overlap_tolerance"):
+            val = getattr(u, k)
+            if val is not None and (isinstance(val, (bool, np.bool_)) or not isinstance(val, numbers.Real)):
+                raise SceneError(f"run.{k} = {val!r} must be a number")
+        for k in ("check_dt", "deterministic", "track_energy"):
+            if not isinstance(getattr(u, k), (bool, np.bool_)):
+                raise SceneError(f"run.{k} = {getattr(u, k)!r} must be true or false")
         if u.dt is not None and u.dt_factor is not None:
             raise SceneError("run: dt and dt_factor both set the time step; fix: keep one")
         if u.dt is not None:
@@ -390,7 +405,12 @@ def _fixed_mask(fixed, n):
         if a.shape != (n,):
             raise SceneError(f"particles.fixed: {a.shape[0]} flags for {n} grains; fix: one flag per grain, or a list of indices")
         return a.copy()
+    if a.dtype.kind not in "iu":
+        raise SceneError("particles.fixed must be a list of grain indices or of true/false flags (one per grain)")
     idx = a.astype(int).ravel()
+    if len(np.unique(idx)) != len(idx):
+        raise SceneError("particles.fixed lists a grain twice; fix: give grain indices once each, or true/false flags "
+                         "(a 0/1 list is read as indices)")
     if len(idx) and (idx.min() < 0 or idx.max() >= n):
         raise SceneError(f"particles.fixed: index {idx.max() if idx.max() >= n else idx.min()} is not a grain (0..{n-1})")
     m = np.zeros(n, bool)
@@ -411,7 +431,7 @@ def _shape(a, shape, name, what):
 
 
 def _positive(v, name, fix):
-    if v is None or not (isinstance(v, (int, float, np.floating)) and np.isfinite(v) and v > 0):
+    if v is None or isinstance(v, (bool, np.bool_)) or not (isinstance(v, numbers.Real) and np.isfinite(v) and v > 0):
         raise SceneError(f"{name} = {v!r} must be a positive number; fix: {fix}")
 
 

@@ -52,7 +52,7 @@ class Simulation:
     def __init__(self, scene: Scene, *, law: ContactLaw | None = None, integrator=None, broadphase=None,
                  dt: float | None = None, mode: str = "auto", energy: bool | None = None, pair_capacity: int | None = None,
                  tunnel_fraction: float = 0.5, overlap_limit: float = 0.5, energy_tolerance: float = 0.05,
-                 _prime: bool = True):
+                 _prime: bool = True, _order=None):
         t_start = time.perf_counter()
         self.scene = scene
         runtime.init(scene.run.arch, precision=scene.run.precision)
@@ -83,22 +83,29 @@ class Simulation:
         if self.mode not in ("serial", "parallel"):
             raise SceneError(f"mode = {mode!r}; fix: \"auto\", \"serial\" or \"parallel\"")
         self.energy_tolerance = energy_tolerance
+        for name, val in (("tunnel_fraction", tunnel_fraction), ("overlap_limit", overlap_limit),
+                          ("energy_tolerance", energy_tolerance)):
+            if not (isinstance(val, (int, float)) and math.isfinite(val) and val > 0):
+                raise SceneError(f"Simulation({name}={val!r}): it must be a positive number")
+        if dt is not None and not (isinstance(dt, (int, float, np.floating)) and math.isfinite(dt) and dt > 0):
+            raise SceneError(f"Simulation(dt={dt!r}): the time step must be a positive number")
         # grains are stored in cell order (neighbours near in memory); order[k] = input index
-        self.order = _spatial_order(scene.x, 2.0 * float(scene.r.max()) + self.skin)
+        self.order = _spatial_order(scene.x, 2.0 * float(scene.r.max()) + self.skin) if _order is None \
+            else np.asarray(_order, np.int64)
         self.rank = np.empty_like(self.order)
         self.rank[self.order] = np.arange(self.n)
         # capacities: the pairs listed now, with room for the packing to densify
         pairs_now = bp_mod.SweepAndPrune().pairs(scene.x, scene.r, self.skin)
-        P = pair_capacity or max(int(1.5 * len(pairs_now)) + 2 * self.n, 64)
+        # a power of two, so that near-identical scenes share a pooled engine
+        P = pair_capacity or _next_pow2(int(1.5 * len(pairs_now)) + 2 * self.n)
         C = _next_pow2(2 * self.n) if self.broadphase.name == "grid" else 1
-        self.eng = eng_mod.acquire(self.cfg, _next_pow2(self.n) if self.n > 64 else self.n, P, C, len(scene.walls))
-        # time step
+        # time step (before an engine is taken: a refused step costs no engine)
         contacts_now = pairs_now[_gaps(scene.x, scene.r, pairs_now) < 0] if len(pairs_now) else pairs_now
         self.dt, self.estimate = time_step(scene, dt, contacts_now)
+        self.eng = eng_mod.acquire(self.cfg, _next_pow2(self.n) if self.n > 64 else self.n, P, C, len(scene.walls))
         self._params = dict(kn=c.kn, cn=dn_coef, kt=c.kt or 0.0, ct=dt_coef, mu=c.mu or 0.0, mur=c.mu_roll,
                             kr=c.k_roll if c.k_roll is not None else -1.0, gx=gravity[0], gy=gravity[1],
                             tunnel=tunnel_fraction, overlap=overlap_limit)
-        self._upload(scene)
         self.t0 = 0.0
         self.wall_s = 0.0
         self.steps_done = 0
@@ -106,8 +113,13 @@ class Simulation:
         self._closed = False
         self._chunk = 8
         self.e0 = None
-        if _prime:
-            self._prime()
+        try:
+            self._upload(scene)
+            if _prime:
+                self._prime()
+        except BaseException:
+            self.close()          # a fault at t = 0 gives the engine back to the pool
+            raise
         self.setup_s = time.perf_counter() - t_start
 
     # ------------------------------------------------------------------ set-up
@@ -143,7 +155,8 @@ class Simulation:
         for slot, val in ((Engine.KN, p["kn"]), (Engine.CN, p["cn"]), (Engine.KT, p["kt"]), (Engine.CT, p["ct"]),
                           (Engine.MU, p["mu"]), (Engine.MUR, p["mur"]), (Engine.KR, p["kr"]), (Engine.GX, p["gx"]),
                           (Engine.GY, p["gy"]), (Engine.SKIN, self.skin), (Engine.TUNNELF, p["tunnel"]),
-                          (Engine.OVERLAPF, p["overlap"]), (Engine.H, h)):
+                          (Engine.OVERLAPF, p["overlap"]), (Engine.H, h),
+                          (Engine.START, float(self.integrator.start_factor))):
             prm[slot] = val
         e.prm.from_numpy(prm.astype(_np_fp(self.cfg.precision)))
         st = np.zeros(e.st.shape[0], np.int32)
@@ -164,7 +177,6 @@ class Simulation:
         leapfrog): a pass of the step kernel itself with st[PRIME] = 1 (see engine.py)."""
         t = time.perf_counter()
         e = self.eng
-        e.prm[Engine.START] = float(self.integrator.start_factor)
         st = e.st.to_numpy()
         st[Engine.PRIME], st[Engine.FORCE] = 1, 1
         e.st.from_numpy(st)
@@ -320,7 +332,8 @@ class Simulation:
 
     # ------------------------------------------------------------------ state in and out
     def export_state(self, from_old_list: bool = False) -> dict:
-        """Every array needed to resume bit for bit (numpy, input order)."""
+        """Every array needed to resume bit for bit (numpy, in the engine's order: see self.order)."""
+        self._ensure_open()
         e, n = self.eng, self.n
         st, sf = e.st.to_numpy(), e.sf.to_numpy()
         npairs = int(st[Engine.NPAIRS])
@@ -330,6 +343,9 @@ class Simulation:
         start = (e.old_start if from_old_list else e.nb_start).to_numpy()[:n + 1]
         out["nb_start"] = start
         out["pair_j"] = (e.old_j if from_old_list else e.pair_j).to_numpy()[:npairs]
+        if not from_old_list:       # the forces of the last step, so contacts() reads right at once
+            for name in ("pf", "pft", "pfn") + (("pmr",) if self.cfg.rolling else ()):
+                out[name] = getattr(e, name).to_numpy()[:npairs]
         if self.cfg.friction:
             out["pair_dt"] = (e.old_dt if from_old_list else e.pair_dt).to_numpy()[:npairs]
         if self.cfg.rolling:
@@ -374,8 +390,16 @@ class Simulation:
         if self.cfg.energy:
             put(e.e_diss, s["e_diss"], e.N_cap)
             put(e.e_wall, s["e_wall"], e.N_cap)
+        for name in ("pf", "pft", "pfn", "pmr"):
+            if name in s:
+                put(getattr(e, name), s[name].astype(fp), e.P)
         st = s["st"].copy()
         st[Engine.HALT], st[Engine.NFAULT], st[Engine.FORCE] = 0, 0, 1   # the next step rebuilds the list
+        # pair_i and the incident list from the restored rows (springs handed over unchanged)
+        tmp = st.copy()
+        tmp[Engine.NEED] = 1
+        e.st.from_numpy(tmp.astype(np.int32))
+        e.finish_host_rebuild()
         e.st.from_numpy(st.astype(np.int32))
         e.sf.from_numpy(s["sf"])
         self.steps_done, self.t0 = int(s["steps_done"]), float(s["t0"])
@@ -386,6 +410,7 @@ class Simulation:
         """Write the whole state and the scene, atomically (temporary file, then rename)."""
         s = self.export_state()
         meta = dict(scene=self.scene.to_toml_string(), dt=self.dt, integrator=self.integrator.name,
+                    order=self.order.tolist(), pair_capacity=self.eng.P,
                     broadphase=self.broadphase.name, mode=self.mode, wall_s=self.wall_s, e0=self.e0)
         return atomic_savez(path, meta=np.array(json.dumps(meta)), **{k: np.asarray(v) for k, v in s.items()})
 
@@ -399,7 +424,8 @@ class Simulation:
         kw.setdefault("integrator", meta["integrator"])
         kw.setdefault("broadphase", meta["broadphase"])
         kw.setdefault("mode", meta["mode"])
-        sim = cls(scene, dt=meta["dt"], _prime=False, **kw)
+        kw.setdefault("pair_capacity", max(int(meta["pair_capacity"]), int(1.5 * len(d["pair_j"])) + 64))
+        sim = cls(scene, dt=meta["dt"], _prime=False, _order=meta["order"], **kw)
         sim.import_state(d)
         sim.e0 = meta["e0"]
         return sim
@@ -407,6 +433,7 @@ class Simulation:
     # ------------------------------------------------------------------ results
     def state(self) -> dict:
         """t, x (n, 2), v (n, 2), omega (n,) at the current whole step; r, m (input order)."""
+        self._ensure_open()
         e, n, rk = self.eng, self.n, self.rank
         shift = self.integrator.output_shift * self.dt
         x = e.x.to_numpy()[:n].astype(float)[rk]
@@ -418,6 +445,7 @@ class Simulation:
         """Grain-grain contacts now: pairs (m, 2) of input indices, i < j; delta_n (m,), fn (m,),
         ft (m,) (tangential force on the first grain along t = n rotated by +90 degrees, n from the
         first to the second), and wall contacts (wall_pairs: grain, wall)."""
+        self._ensure_open()
         e, n, o = self.eng, self.n, self.order
         npairs = int(e.st[Engine.NPAIRS])
         pi, pj = e.pair_i.to_numpy()[:npairs], e.pair_j.to_numpy()[:npairs]
@@ -425,13 +453,14 @@ class Simulation:
         pairs = np.stack([pi, pj], 1)
         dn = _gaps(x, self.scene.r[o], pairs)
         touch = dn < 0
-        # input indices; ft is antisymmetric in (i, j): its sign follows the swap
+        # input indices; F_t and delta_t are the same seen from either grain (n and t both flip),
+        # the rolling angle theta_r = theta_i - theta_j changes sign with the swap
         a, b = o[pi[touch]], o[pj[touch]]
         swap = np.where(a > b, -1.0, 1.0)
         out = dict(pairs=np.stack([np.minimum(a, b), np.maximum(a, b)], 1), delta_n=dn[touch], fn=e.pfn.to_numpy()[:npairs][touch].astype(float),
-                   ft=swap * e.pft.to_numpy()[:npairs][touch].astype(float))
+                   ft=e.pft.to_numpy()[:npairs][touch].astype(float))
         if self.cfg.friction:
-            out["delta_t"] = swap * e.pair_dt.to_numpy()[:npairs][touch].astype(float)
+            out["delta_t"] = e.pair_dt.to_numpy()[:npairs][touch].astype(float)
         if self.cfg.rolling:
             out["theta_r"] = swap * e.pair_dr.to_numpy()[:npairs][touch].astype(float)
         if self.cfg.walls:
@@ -441,8 +470,11 @@ class Simulation:
             out["wall_pairs"] = np.stack([o[g], w], 1)
             out["wall_fn"] = wfn[g, w].astype(float)
             out["wall_delta_n"] = self._wall_gaps(x, self.scene.r[o])[g, w]
+            out["wall_ft"] = e.wft.to_numpy()[:n * W].reshape(n, W)[g, w].astype(float)
             if self.cfg.friction:
                 out["wall_delta_t"] = e.wdt.to_numpy()[:n * W].reshape(n, W)[g, w].astype(float)
+            if self.cfg.rolling:
+                out["wall_theta_r"] = e.wdr.to_numpy()[:n * W].reshape(n, W)[g, w].astype(float)
         return out
 
     def _wall_gaps(self, x, r):
@@ -475,14 +507,15 @@ class Simulation:
         self.eng.wall_v[w] = v.tolist()
 
     def wall_forces(self) -> np.ndarray:
-        """Total force (W, 2) the grains exert on each wall now (e.g. to measure a pressure)."""
+        """Total force (W, 2) the grains exert on each wall now, normal and friction parts
+        (e.g. to measure a pressure or a shear stress)."""
         ct = self.contacts()
         out = np.zeros((len(self.scene.walls), 2))
         if not self.cfg.walls or not len(ct["wall_pairs"]):
             return out
         x = self.state()["x"]
         walls = self.walls_now()
-        for (g, w), fn in zip(ct["wall_pairs"], ct["wall_fn"]):
+        for (g, w), fn, ft in zip(ct["wall_pairs"], ct["wall_fn"], ct["wall_ft"]):
             wall = walls[w]
             if wall.kind == "line":
                 nvec = -wall.normal
@@ -491,7 +524,8 @@ class Simulation:
                 u = np.clip(((x[g] - wall.a) @ ab) / (ab @ ab), 0, 1)
                 d = wall.a + u * ab - x[g]
                 nvec = d / np.linalg.norm(d)
-            out[w] += fn * nvec
+            # on the grain: -fn n + ft t (n from the grain to the wall); on the wall, the opposite
+            out[w] += fn * nvec - ft * np.array([-nvec[1], nvec[0]])
         return out
 
     def set_radii(self, r) -> None:
@@ -516,11 +550,14 @@ class Simulation:
             f.from_numpy(full.astype(fp))
         e.prm[Engine.H] = 2.0 * float(r.max()) + self.skin
         e.st[Engine.FORCE] = 1
+        # lighter grains have a shorter critical step: refuse to go on above it
+        _, self.estimate = time_step(self.scene, self.dt)
         self.e0 = None        # growing grains inject energy: the balance check no longer applies
 
     def energies(self) -> dict:
         """kinetic, potential (gravity), elastic (springs), dissipated, wall_work, total = the sum
         of the first four minus wall_work: constant up to O(dt^2) when the bookkeeping is right."""
+        self._ensure_open()
         s = self.state()
         sc, c = self.scene, self.scene.contact
         m, inertia = sc.m, sc.inertia
@@ -541,6 +578,10 @@ class Simulation:
             el += 0.5 * c.kn * float(np.sum(ct["wall_delta_n"] ** 2))
             if self.cfg.friction:
                 el += 0.5 * c.kt * float(np.sum(ct["wall_delta_t"] ** 2))
+            if self.cfg.rolling and len(ct["wall_pairs"]):
+                rg = sc.r[ct["wall_pairs"][:, 0]]
+                kr = c.k_roll if c.k_roll is not None else (c.kt if c.friction else c.kn) * rg ** 2
+                el += 0.5 * float(np.sum(kr * ct["wall_theta_r"] ** 2))
         diss = work = 0.0
         if self.cfg.energy:
             diss = float(np.sum(self.eng.e_diss.to_numpy()[:self.n]))
@@ -571,6 +612,7 @@ class Simulation:
 
     def summary(self) -> dict:
         """What summary.json holds (see README)."""
+        self._ensure_open()
         st = self.eng.st.to_numpy()
         en = self.energies()
         ct = self.contacts()

@@ -54,7 +54,10 @@ class Wall:
 
 
 def _vec2(v, name: str) -> np.ndarray:
-    a = np.asarray(v, dtype=float)
+    try:
+        a = np.asarray(v, dtype=float)
+    except (TypeError, ValueError):
+        raise SceneError(f"walls: {name} = {v!r} must be two finite numbers, e.g. [0.0, 1.0]") from None
     if a.shape != (2,) or not np.all(np.isfinite(a)):
         raise SceneError(f"walls: {name} = {v!r} must be two finite numbers, e.g. [0.0, 1.0]")
     return a

@@ -11,7 +11,6 @@ import math
 import numpy as np
 import pytest
 
-from demlab import Contact
 from demlab.errors import FaultError, SceneError
 from demlab.packing import Box, Packing, hopper, pack
 from demlab.packing.compaction import (compact_to_pressure, container_walls, find_rattlers, grow_radii,

@@ -134,7 +134,6 @@ def test_a_full_neighbour_list_grows_and_the_run_goes_on():
         got = snapshot(small)
     finally:
         small.close()
-        if tiny in bucket:                              # keep the pool to useful engines
-            bucket.remove(tiny)
-            tiny.destroy()
+        if any(e is tiny for e in eng_mod._idle):       # keep the pool to useful engines
+            eng_mod.discard(tiny)
     assert_bitwise(got, ref)

@@ -82,9 +82,6 @@ def test_momentum_is_conserved(scene_args):
     np.testing.assert_allclose(p1, p0, rtol=0, atol=1e-12 * scale)
 
 
-@pytest.mark.xfail(strict=True, reason="engine bug: the tangential force's torque uses the lever arms r_i and "
-                                       "r_j, which sum to r_i + r_j = |x_j - x_i| - delta_n, not to the distance: "
-                                       "each sliding contact adds delta_n F_t dt of spurious angular momentum")
 @settings(max_examples=10, deadline=None, phases=[Phase.explicit, Phase.generate],
           suppress_health_check=[HealthCheck.too_slow])
 @given(cluster())

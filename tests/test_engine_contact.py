@@ -28,13 +28,14 @@ SIDE = 20.0
 
 def collide(contact, wall, dt, zeta):
     """One head-on collision at unit approach speed, sampled every step. Returns the measured
-    restitution and contact duration (gap crossings interpolated linearly between steps)."""
-    gap0 = 1e-3
+    restitution (separation speed / approach speed) and contact duration (gap crossings
+    interpolated linearly between steps)."""
+    gap0, v_in = 1e-3, 1.0
     if wall:
-        x, v, r = [[SIDE / 2, R0 + gap0]], [[0.0, -1.0]], [R0]
+        x, v, r = [[SIDE / 2, R0 + gap0]], [[0.0, -v_in]], [R0]
     else:
         x, v, r = [[SIDE / 2 - R0 - gap0 / 2, SIDE / 2], [SIDE / 2 + R0 + gap0 / 2, SIDE / 2]], \
-            [[0.5, 0.0], [-0.5, 0.0]], [R0, R0]
+            [[v_in / 2, 0.0], [-v_in / 2, 0.0]], [R0, R0]
     m_eff = M if wall else M / 2
     tc = math.pi / (math.sqrt(KN / m_eff) * math.sqrt(1.0 - zeta ** 2))
     ts, gaps, vrel = [], [], []
@@ -55,7 +56,7 @@ def collide(contact, wall, dt, zeta):
     assert b + 1 < len(gaps) and a > 0, "the contact must open and close within the run"
     t_in = ts[a - 1] + (ts[a] - ts[a - 1]) * gaps[a - 1] / (gaps[a - 1] - gaps[a])
     t_out = ts[b] + (ts[b + 1] - ts[b]) * gaps[b] / (gaps[b] - gaps[b + 1])
-    return vrel[-1] / 1.0, t_out - t_in, tc
+    return vrel[-1] / v_in, t_out - t_in, tc
 
 
 @pytest.mark.parametrize("wall", [False, True], ids=["two-grains", "grain-on-wall"])
@@ -158,7 +159,6 @@ def test_run_refuses_a_step_above_the_estimate():
     # check_dt = false lets a lesson show the instability on purpose
     with Simulation(two_grains_overlapping(1.2 * est, check_dt=False)) as sim:
         assert sim.dt == pytest.approx(1.2 * est)
-    # (refused last: a refused Simulation keeps its engine, see the xfail below)
     with pytest.raises(StabilityError) as info:
         Simulation(two_grains_overlapping(1.2 * est, check_dt=True))
     msg = str(info.value)
@@ -184,9 +184,6 @@ def gamma_pair(dt, check_dt=True):
                      dt=dt, check_dt=check_dt)
 
 
-@pytest.mark.xfail(strict=True, reason="engine bug: Simulation.__init__ acquires a pooled engine before it "
-                                       "checks dt; the refusal leaves that engine out of the pool for good, "
-                                       "so the next Simulation compiles a new one")
 def test_a_refused_simulation_gives_its_engine_back():
     # the constant-gamma_n engine of the test above: no compile here
     with Simulation(gamma_pair(1e-4)) as sim:

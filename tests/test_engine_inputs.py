@@ -218,3 +218,21 @@ def test_csv_grains(tmp_path):
     csv.write_text("0,0,0.5\n2,0,-0.5\n")
     with pytest.raises(SceneError, match=r"particles\.r of grain 1"):
         Scene.from_toml(toml)
+
+
+# ------------------------------------------------------------------ simulation arguments (refused before any compile)
+def test_bad_simulation_arguments():
+    from demlab import Simulation
+    from demlab.contact import ContactLaw
+    s = Scene(x=X2, r=R2, run=Run(dt=1e-4))
+    with pytest.raises(SceneError, match="mode"):
+        Simulation(s, mode="fast")
+    with pytest.raises(SceneError, match="contact.kt"):
+        Simulation(s, law=ContactLaw.from_names("hooke", "linear_history"))      # friction model, no kt
+    with pytest.raises(SceneError, match="mu_roll"):
+        Simulation(Scene(x=X2, r=R2, contact=Contact(kt=1e3, mu=0.5), run=Run(dt=1e-4)),
+                   law=ContactLaw.from_names("hooke", "linear_history", "sds"))  # rolling model, no mu_roll
+    with pytest.raises(SceneError, match="integrator"):
+        Simulation(s, integrator="rk4")
+    with pytest.raises(SceneError, match="broadphase"):
+        Simulation(s, broadphase="octree")

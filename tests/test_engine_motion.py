@@ -18,7 +18,6 @@ KN, R0, G = 1.0e4, 0.5, 9.81
 M = math.pi * R0 ** 2
 OMEGA = math.sqrt(KN / M)                          # grain on a wall: m* = m
 FLOOR = Wall.line((0.0, 0.0), (0.0, 1.0))
-INTEGRATORS = ["leapfrog", "velocity_verlet", "symplectic_euler", "explicit_euler"]
 
 
 def grain(x, v, dt, integrator="leapfrog", **run):
@@ -66,19 +65,24 @@ def spring_error(integrator, dt, v_in=1.0):
     return max(errs), final
 
 
-@pytest.fixture(scope="module")
-def spring_errors():
-    base = 0.5 * math.pi / OMEGA / 60              # 60 steps for the quarter period to start
-    out = {}
-    for name in INTEGRATORS:
-        out[name] = [spring_error(name, base / 2 ** k) for k in range(3)]
-    return out
+_ERRORS: dict = {}
 
 
-@pytest.mark.parametrize("name,order", [("leapfrog", 2), ("velocity_verlet", 2), ("symplectic_euler", 1),
-                                        ("explicit_euler", 1)])
-def test_convergence_order_on_a_wall_spring(spring_errors, name, order):
-    errs = [e for e, _ in spring_errors[name]]
+def spring_errors(name):
+    """(largest error, final height) at three steps, each half the one before (cached per module)."""
+    if name not in _ERRORS:
+        base = 0.5 * math.pi / OMEGA / 60          # 60 steps for the quarter period to start
+        _ERRORS[name] = [spring_error(name, base / 2 ** k) for k in range(3)]
+    return _ERRORS[name]
+
+
+# each integrator is one more compiled engine: the comparison schemes are marked slow
+@pytest.mark.parametrize("name,order", [("leapfrog", 2),
+                                        pytest.param("velocity_verlet", 2, marks=pytest.mark.slow),
+                                        pytest.param("symplectic_euler", 1, marks=pytest.mark.slow),
+                                        pytest.param("explicit_euler", 1, marks=pytest.mark.slow)])
+def test_convergence_order_on_a_wall_spring(name, order):
+    errs = [e for e, _ in spring_errors(name)]
     ratios = [errs[k] / errs[k + 1] for k in range(len(errs) - 1)]
     for q in ratios:                               # halving dt divides the error by 2^order
         assert q == pytest.approx(2.0 ** order, rel=0.05), f"{name}: error ratios {ratios}"
@@ -86,9 +90,10 @@ def test_convergence_order_on_a_wall_spring(spring_errors, name, order):
     assert errs[-1] < (1e-3 if order == 2 else 2e-2) * amplitude
 
 
-def test_velocity_verlet_positions_are_leapfrog_positions(spring_errors):
+@pytest.mark.slow
+def test_velocity_verlet_positions_are_leapfrog_positions():
     """The two schemes generate the same positions (they differ in where v is stored)."""
-    for (_, a), (_, b) in zip(spring_errors["leapfrog"], spring_errors["velocity_verlet"]):
+    for (_, a), (_, b) in zip(spring_errors("leapfrog"), spring_errors("velocity_verlet")):
         assert a == pytest.approx(b, abs=1e-12)
 
 

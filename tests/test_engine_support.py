@@ -39,8 +39,9 @@ def as_set(pairs):
 
 
 def relaxed_packing(r, fraction, seed, max_overlap=0.02, squeeze=0.985):
-    """A dense disordered packing of disks of radii r at about the given packing fraction, in a square box from the origin: random centres, then overlaps relaxed by
-    pushing every overlapping pair apart, until the largest overlap is below max_overlap x the
+    """A dense disordered packing of disks of radii r at about the given packing fraction, in a
+    square box from the origin: random centres, then overlaps relaxed by pushing every overlapping
+    pair apart, until the largest overlap is below max_overlap x the
     smaller radius. Finally centres are drawn towards the box centre by `squeeze` so that most
     near contacts become (small) overlaps: a packing with many contacts, all within tolerance."""
     rng = np.random.default_rng(seed)

@@ -65,7 +65,8 @@ def test_travel_mode_allows_for_the_speed_an_impact_adds():
 # ---------------------------------------------------------------------- the campaign
 FAST = [c.name for c in report.CAMPAIGN if not c.slow]
 # cases where the blow-up is sharp: the observed threshold is the linearised one (to 3 %)
-SHARP = {"single", "damped", "stack", "stiff", "tiny_mass", "mass_ratio", "overdamped", "dense", "size_ratio"}
+SHARP = {"single", "damped", "stack", "stiff", "tiny_mass", "mass_ratio", "overdamped", "dense", "size_ratio",
+         "kt_ge_kn"}
 
 
 @pytest.fixture(scope="module")
@@ -90,7 +91,8 @@ def test_kt_ge_kn_is_bound_by_the_rotational_mode():
     s = CASES["kt_ge_kn"].build()
     est = critical_dt(s)
     # with k_t = k_n the tangential mode (3 k_t / m*) is faster than the normal one
-    assert est.modes["tangential"] < est.modes["normal pair"]
+    assert est.modes["tangential"] < est.modes["normal wall"]
+    assert est.dt == pytest.approx(2.0 / math.sqrt(3.0 * s.contact.kt / s.m[0]), rel=1e-12)
 
 
 def test_size_ratio_grid_finds_the_pairs_but_tests_many_more_candidates():

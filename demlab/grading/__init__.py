@@ -124,4 +124,52 @@ def exercise(cls):
     return cls
 
 
-__all__ = ["Stage", "Result", "close", "all_of", "exercise"]
+def based_on(wrong_file, namespace):
+    """Run the lesson's solution into `namespace`, so that a wrong answer writes only its bug.
+
+    Pattern for solutions/NN_topic/wrong/some_bug.py (the grader imports it as the student's
+    exercises.py; the names of the solution, ti, np, math, exercise..., are then in scope):
+
+        \"\"\"WRONG ANSWER (sign error in the dashpot: it pushes along the relative velocity).\"\"\"
+        from demlab.grading import based_on
+        based_on(__file__, globals())
+
+        @exercise
+        @ti.data_oriented
+        class SpringDashpot(SpringDashpot):     # a class: subclass it, override the buggy method
+            @ti.func
+            def force(self, delta_n, ddelta_n_dt, kn, gamma_n):
+                return -kn * delta_n + gamma_n * ddelta_n_dt
+
+        def contact_duration(kn, m_eff, zeta):  # a function: define it again
+            return math.pi / math.sqrt(kn / m_eff)
+
+    The solution runs in the wrong file's own globals, so its other functions call the
+    overridden ones (as a student's would call their own). wrong_file: the wrong answer's
+    __file__; the solution is ../exercises.py next to its wrong/ folder.
+    """
+    import os
+    wrong_file = os.path.abspath(wrong_file)
+    path = os.path.join(os.path.dirname(os.path.dirname(wrong_file)), "exercises.py")
+    if not os.path.isfile(path):
+        raise FileNotFoundError(f"based_on({wrong_file!r}): no solution {path}; fix: put the wrong "
+                                f"answer in solutions/NN_topic/wrong/, next to that lesson's exercises.py")
+    with open(path, encoding="utf-8") as f:
+        # the real path: Taichi and tracebacks read the source there; dont_inherit: this module's
+        # `from __future__ import annotations` would turn `e: ti.template()` into a string Taichi rejects
+        code = compile(f.read(), path, "exec", dont_inherit=True)
+    # while the solution runs its module's __file__ names the solution, so inspect (used by
+    # @exercise) looks for its classes' source there, not in the wrong file
+    own_file, own_doc = namespace.get("__file__"), namespace.get("__doc__")
+    namespace["__file__"] = path
+    try:
+        exec(code, namespace)
+    finally:
+        namespace["__doc__"] = own_doc   # the wrong answer's docstring (what the bug is) stays
+        if own_file is None:
+            del namespace["__file__"]
+        else:
+            namespace["__file__"] = own_file
+
+
+__all__ = ["Stage", "Result", "close", "all_of", "exercise", "based_on"]

@@ -31,8 +31,11 @@ def table(lessons) -> str:
     rows = []
     for lr in lessons:
         for s in lr.stages:
+            msg = s.message
+            if s.ok and len(msg) > 150:     # a passing stage needs no essay (the JSON keeps it all)
+                msg = msg[:147].rstrip() + "..."
             rows.append((lr.lesson, s.name, f"{_fmt_pts(s.points)}/{_fmt_pts(s.max_points)}",
-                         "PASS" if s.ok else s.status.upper(), s.message))
+                         "PASS" if s.ok else s.status.upper(), msg))
     w = [max([len(h)] + [len(r[k]) for r in rows]) for k, h in enumerate(("lesson", "stage", "points", "result"))]
     head = f"{'lesson':{w[0]}}  {'stage':{w[1]}}  {'points':>{w[2]}}  {'result':{w[3]}}  message"
     out = [head, "-" * len(head)]

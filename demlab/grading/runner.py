@@ -134,10 +134,13 @@ def _run_stage_once(checks_path, exercises_path, stage: StageInfo, threads: int 
                 cwd=os.path.dirname(os.path.abspath(exercises_path)), start_new_session=True)
             rc = _wait(proc, out + ".ready", stage.time_limit)
             if rc is None:
-                return StageResult(stage.name, 0.0, stage.points, "timeout",
-                                   f"ran past its time limit of {stage.time_limit:g} s and was stopped: an "
-                                   f"endless loop, or far too many steps (a time step much too small?)",
-                                   time.perf_counter() - t0)
+                if not os.path.exists(out + ".ready"):
+                    msg = (f"the grader could not even start this stage within {STARTUP_S:g} s (importing "
+                           f"checks.py): the machine is overloaded, or checks.py hangs")
+                else:
+                    msg = (f"ran past its time limit of {stage.time_limit:g} s and was stopped: an endless "
+                           f"loop, or far too many steps (a time step much too small?)")
+                return StageResult(stage.name, 0.0, stage.points, "timeout", msg, time.perf_counter() - t0)
         seconds = time.perf_counter() - t0
         if os.path.exists(out):
             with open(out) as f:

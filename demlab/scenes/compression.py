@@ -99,7 +99,9 @@ def force_tail(fn, lo: float = 1.0, hi: float | None = None) -> dict:
         raise SceneError(f"force_tail: only {len(f)} loaded contacts; fix: compress more grains")
     x = np.sort(f / f.mean())
     surv = 1.0 - np.arange(len(x)) / len(x)       # P(f >= x_k)
-    hi = x[-5] if hi is None else hi              # the last few points are single contacts: noise
+    # the far end of the survival function rests on a handful of contacts: fit only where at
+    # least 10 contacts lie above (the relative error of P there is under about 1/sqrt(10))
+    hi = x[-10] if hi is None else hi
     sel = (x >= lo) & (x <= hi)
     if sel.sum() < 10:
         raise SceneError(f"force_tail: only {int(sel.sum())} contacts with {lo} <= f/<f> <= {hi}")

@@ -8,9 +8,10 @@ that collapses all at once spreads much flatter, by its momentum).
 
 The angle grows with the friction between grains and, for disks, even more with rolling
 resistance: round grains roll, and without a resisting torque a pile of disks stands low
-(about 20 degrees at mu = 0.5 in 2D DEM); a rolling resistance mu_roll of 0.1 brings it near
-the 30 degrees of real sand. The scene compiles normal and tangential contact, walls (the
-hopper), gravity and, only when mu_roll > 0, rolling resistance.
+(about 20 degrees at mu = 0.5 in 2D DEM); rolling resistance (the moment is capped at
+mu_roll r* Fn, r* = r_i r_j / (r_i + r_j), about half a radius) raises it.
+The scene compiles normal and tangential contact, walls (the hopper), gravity and, only when
+mu_roll > 0, rolling resistance.
 """
 from __future__ import annotations
 
@@ -22,7 +23,7 @@ from ..errors import SceneError
 from ..packing import pack
 from ..scene import Scene
 from ..walls import Wall
-from ._common import RADIUS, grains_for, material, positive, run_settings
+from ._common import RADIUS, material, positive, run_settings
 
 FLOOR_R = 0.5        # radius of the fixed grains of the rough base
 # Base grains stand a hair apart: two fixed grains in contact have an infinite reduced mass,
@@ -31,12 +32,12 @@ FLOOR_GAP = 1e-3
 
 
 def make_heap(mu: float = 0.5, mu_roll: float = 0.0, base: float = 40.0, n: int = 400, hopper: float = 12.0,
-              orifice: float = 6.5, drop: float | None = None, seed: int = 1, duration: float = 25.0) -> Scene:
+              orifice: float = 8.0, drop: float | None = None, seed: int = 1, duration: float = 25.0) -> Scene:
     """n grains poured from a hopper `hopper` wide (orifice `orifice`) onto a rough base `base` long,
     centred under it; the orifice is `drop` above the base (default: above a 40-degree heap)."""
     base = positive(base, "heap base", "e.g. base = 36 (grain diameters)")
     hopper = positive(hopper, "heap hopper", "e.g. hopper = 10")
-    orifice = positive(orifice, "heap orifice", "e.g. orifice = 6.5 (below ~5 the hopper clogs, sooner with rolling resistance)")
+    orifice = positive(orifice, "heap orifice", "e.g. orifice = 8 (below ~6 the hopper clogs with rolling resistance)")
     if orifice >= hopper - 2.0:
         raise SceneError(f"heap orifice = {orifice:g} leaves no floor in a hopper {hopper:g} wide; fix: orifice < hopper - 2")
     if drop is None:

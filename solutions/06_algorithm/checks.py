@@ -198,10 +198,11 @@ STAGES = [
           description="run_box with damping: kinetic + elastic + dissipated = initial energy"),
 ]
 
+# run_box calls contact_forces and energies: a bug there also breaks the runs that use them
 WRONG = {
-    "one_sided.py": ["all-pairs forces"],
+    "one_sided.py": ["all-pairs forces", "elastic box", "damped box"],
     "sign_dashpot.py": ["all-pairs forces", "damped box"],
-    "double_elastic.py": ["energies"],
-    "explicit_euler.py": ["elastic box"],
+    "double_elastic.py": ["energies", "elastic box", "damped box"],
+    "explicit_euler.py": ["elastic box", "damped box"],
     "forgets_dissipation.py": ["damped box"],
 }

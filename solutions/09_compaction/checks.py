@@ -68,16 +68,19 @@ def check_coordination(ex):
     loose = np.array([[n0 + 3, n0 + 4]])                          # an isolated pair
     allp = np.concatenate([pairs, chain, loose])
     n = n0 + 5
-    keep = np.asarray(ex.load_bearing(allp, n), bool)
-    ref = _backbone(allp, n)
+    # grain n0 + 1 of the chain also leans on a wall twice: with its 2 grain contacts it has 4
+    walls = np.zeros(n, int)
+    walls[n0 + 1] = 2
+    keep = np.asarray(ex.load_bearing(allp, n, walls), bool)
+    ref = _backbone(allp, n, fixed_contacts=walls)
     if keep.shape != (n,):
         return Result(False, f"load_bearing returned shape {keep.shape}, expected ({n},): one flag per grain")
     if not np.array_equal(keep, ref):
         k = int(np.argmax(keep != ref))
         what = "kept" if keep[k] else "removed"
         return Result(False, f"grain {k} was {what}, but it should not be: a grain with fewer than 3 contacts "
-                             f"among the grains still kept is a rattler, and removing it can turn its neighbours "
-                             f"into rattlers too (repeat until nothing changes)")
+                             f"among the grains still kept (walls count) is a rattler, and removing it can turn "
+                             f"its neighbours into rattlers too (repeat until nothing changes)")
     return Result(True, "Z = 2 N_c / n on square and hexagonal lattices; rattlers peeled off repeatedly")
 
 

@@ -1,74 +1,17 @@
-"""WRONG ANSWER (the force is capped but the spring keeps stretching while sliding).
+"""WRONG ANSWER (the force is capped but the spring keeps stretching while sliding)."""
+from demlab.grading import based_on
 
-Lesson 4 — Friction: the tangential spring and Coulomb's slip (« frottement de Coulomb »).
-
-At a contact the tangential force follows an incremental spring k_t, capped by Coulomb:
-
-    delta_t += du_t                          (tangential displacement of the contact points this step)
-    F_t = -k_t delta_t - gamma_t v_t         (trial force: the contact sticks)
-    if |F_t| > mu F_n:                       (it slides: « glissement »)
-        F_t = sign(F_t) mu F_n
-        delta_t = -(F_t + gamma_t v_t) / k_t     (the spring is held at the bound)
-
-Without a normal force (F_n <= 0) there is no friction. The engine resets delta_t when the
-contact opens. The friction force also turns the grain: its torque is r F_t.
-"""
-import math
-
-import taichi as ti
-
-from demlab.grading import exercise
+based_on(__file__, globals())
 
 
 @exercise
 @ti.data_oriented
-class CoulombSpring:
-    """The tangential model the engine calls at every contact, at every step."""
-
-    name = "student_coulomb_spring"
-
+class CoulombSpring(CoulombSpring):
     @ti.func
     def update(self, delta_t, du_t, v_t, f_n, kt, gamma_t, mu):
-        """delta_t: spring elongation before the step; du_t: tangential displacement of this step;
-        v_t: relative tangential velocity; f_n: normal force (> 0 pushes apart); kt, gamma_t, mu:
-        stiffness, dashpot, friction coefficient. Returns (F_t, new delta_t)."""
-        ft = 0.0
-        d_new = 0.0
-        # HINT: d_new = delta_t + du_t; ft = -kt d_new - gamma_t v_t; cap |ft| at mu max(f_n, 0) and hold the spring there
-        ### BEGIN SOLUTION
         d_new = delta_t + du_t
         ft = -kt * d_new - gamma_t * v_t
         cap = mu * ti.max(f_n, 0.0)
         if ti.abs(ft) > cap:
-            ft = cap if ft > 0 else -cap
-        ### END SOLUTION
+            ft = cap if ft > 0 else -cap   # the bug: d_new is not held at the bound
         return ft, d_new
-
-
-def sliding_on_incline(theta, mu, r, g=9.81):
-    """A disk of radius r on an incline at angle theta (radians) that slides (mu < tan(theta)/3):
-    returns (a, alpha), the acceleration of its centre down the slope and the magnitude of its
-    angular acceleration."""
-    # HINT: friction mu N with N = m g cos(theta) slows the centre and spins the disk: I alpha = r mu N, I = m r^2/2
-    ### BEGIN SOLUTION
-    a = g * (math.sin(theta) - mu * math.cos(theta))
-    alpha = 2.0 * mu * g * math.cos(theta) / r
-    return a, alpha
-    ### END SOLUTION
-
-
-def oblique_impact(v_n, v_t, e, mu):
-    """A disk (not spinning) hits a wall with normal speed v_n and tangential speed v_t; rigid-body
-    prediction with restitution e and friction mu. Returns (dv_t, domega_r): how much the
-    tangential speed drops and how much r |omega| grows.
-
-    The normal impulse is J_n = m (1 + e) v_n. If the contact slides all through the impact
-    (v_t > 3 mu (1 + e) v_n) friction gives the impulse mu J_n; otherwise the contact point
-    stops sliding and the disk leaves rolling (v_t' = r |omega'|)."""
-    # HINT: sliding: dv_t = mu (1+e) v_n and domega_r = 2 mu (1+e) v_n (I = m r^2 / 2); else the disk leaves rolling
-    ### BEGIN SOLUTION
-    jt = mu * (1.0 + e) * v_n
-    if v_t <= 3.0 * jt:
-        jt = v_t / 3.0
-    return jt, 2.0 * jt
-    ### END SOLUTION

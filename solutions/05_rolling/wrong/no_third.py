@@ -1,75 +1,12 @@
-"""WRONG ANSWER (the rolling criterion of a block, mu >= tan(theta), not tan(theta)/3).
+"""WRONG ANSWER (the rolling criterion of a block, mu >= tan(theta), not tan(theta)/3)."""
+from demlab.grading import based_on
 
-Lesson 5 — Rotation and rolling (« rotation, roulement, résistance au roulement »).
-
-A disk has a rotational degree of freedom: I omega' = sum of torques, I = m r^2 / 2. Friction
-at the contact point (lesson 4) makes a disk roll down an incline instead of sliding when
-mu >= tan(theta) / 3, with a = (2/3) g sin(theta): a third of the gravity along the slope goes
-into spinning the disk.
-
-Perfect disks roll forever on flat ground. Real grains (non-round, with a flattened contact)
-resist rolling; DEM models this with a rolling spring on the relative rotation theta_r, capped
-like Coulomb's slider:
-
-    theta_r += dtheta                      (relative rotation of this step)
-    M_r = -k_r theta_r                     (trial moment)
-    if |M_r| > mu_roll r_eff F_n:          (it rolls: the moment stays at its bound)
-        M_r = sign(M_r) mu_roll r_eff F_n
-        theta_r = -M_r / k_r
-"""
-import math
-
-import taichi as ti
-
-from demlab.grading import exercise
+based_on(__file__, globals())
 
 
 def incline_motion(theta, mu, r, g=9.81):
-    """A disk of radius r released on an incline at angle theta (radians), friction mu.
-    Returns (a, alpha, rolls): the acceleration of its centre down the slope, the magnitude of
-    its angular acceleration, and whether it rolls without sliding."""
-    # HINT: rolls when mu >= tan(theta)/3: a = (2/3) g sin(theta), alpha = a / r; else it slides (lesson 4)
-    ### BEGIN SOLUTION
     if mu >= math.tan(theta):
         a = 2.0 / 3.0 * g * math.sin(theta)
         return a, a / r, True
     a = g * (math.sin(theta) - mu * math.cos(theta))
     return a, 2.0 * mu * g * math.cos(theta) / r, False
-    ### END SOLUTION
-
-
-@exercise
-@ti.data_oriented
-class RollingSpring:
-    """The rolling-resistance model the engine calls at every contact, at every step."""
-
-    name = "student_rolling_spring"
-
-    @ti.func
-    def update(self, theta_r, dtheta, f_n, k_r, mu_roll, r_eff):
-        """theta_r: relative rolling angle before the step; dtheta: relative rotation of this step;
-        f_n: normal force; k_r: rolling stiffness (moment per radian); mu_roll: rolling friction
-        coefficient (a length ratio); r_eff: the contact's effective radius.
-        Returns (M_r, the rolling moment on grain i, and the new theta_r)."""
-        m = 0.0
-        th = 0.0
-        # HINT: th = theta_r + dtheta; m = -k_r th; cap |m| at mu_roll r_eff max(f_n, 0) and hold th = -m / k_r there
-        ### BEGIN SOLUTION
-        th = theta_r + dtheta
-        m = -k_r * th
-        cap = mu_roll * r_eff * ti.max(f_n, 0.0)
-        if ti.abs(m) > cap:
-            m = cap if m > 0 else -cap
-            th = -m / k_r
-        ### END SOLUTION
-        return m, th
-
-
-def stopping_distance(v0, mu_roll, g=9.81):
-    """Distance a disk rolling without sliding at speed v0 on flat ground travels before rolling
-    resistance stops it (moment mu_roll r m g opposing the rotation)."""
-    # HINT: m a = F and I alpha = r F - mu_roll r m g with a = -r alpha give a = -(2/3) mu_roll g
-    ### BEGIN SOLUTION
-    decel = 2.0 / 3.0 * mu_roll * g
-    return v0 ** 2 / (2.0 * decel)
-    ### END SOLUTION

@@ -124,10 +124,11 @@ class GridSearch(Grid):
     @ti.func
     def visit(self, e: ti.template(), i, fill: ti.template(), base):
         cnt = 0
-        # HINT: loop over the 3 x 3 block of cells around e.cell[i] (for ox, oy in ti.static(ti.ndrange((-1, 2), (-1, 2)))), over the slots of each cell's bucket, and keep j > i, in that cell, near i.
+        # HINT: loop over the 3 x 3 block of cells around e.cell[i] (for o in range(9): ox, oy = o % 3 - 1, o // 3 - 1), over the slots of each cell's bucket, and keep j > i, in that cell, near i.
         ### BEGIN SOLUTION
         ci = e.cell[i]
-        for ox, oy in ti.static(ti.ndrange((-1, 2), (-1, 2))):
+        for o in range(9):          # a loop rather than 9 unrolled copies: faster to compile
+            ox, oy = o % 3 - 1, o // 3 - 1
             c = ci + ti.Vector([ox, oy])
             b = self.bucket(e, c)
             for k in range(e.cell_start[b], e.cell_start[b + 1]):

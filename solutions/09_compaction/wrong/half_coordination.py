@@ -60,17 +60,19 @@ def coordination_number(pairs, n):
     ### END SOLUTION
 
 
-def load_bearing(pairs, n, min_contacts=3):
+def load_bearing(pairs, n, wall_contacts=None, min_contacts=3):
     """Boolean mask (n,) of the grains that carry load: remove, again and again, every grain with
     fewer than min_contacts contacts among the grains still kept (its contacts go with it), until
-    none is left to remove. The grains removed are the rattlers."""
+    none is left to remove. The grains removed are the rattlers. wall_contacts (n,), optional:
+    each grain's contacts with walls, which always count (a wall is never removed)."""
     pairs = np.asarray(pairs, np.int64).reshape(-1, 2)
-    # HINT: count contacts with np.bincount over the pairs whose two grains are both kept; repeat while something changes.
+    extra = np.zeros(n, int) if wall_contacts is None else np.asarray(wall_contacts, int)
+    # HINT: count contacts with np.bincount over the pairs whose two grains are both kept, plus the wall contacts; repeat while something changes.
     ### BEGIN SOLUTION
     keep = np.ones(n, bool)
     while True:
         live = pairs[keep[pairs[:, 0]] & keep[pairs[:, 1]]]
-        count = np.bincount(live.ravel(), minlength=n)
+        count = np.bincount(live.ravel(), minlength=n) + extra
         drop = keep & (count < min_contacts)
         if not drop.any():
             return keep
@@ -92,7 +94,7 @@ def stress_tensor(x, pairs, f, area):
     ### END SOLUTION
 
 
-def compact_isotropic(x, r, box, pressure, kn=1.0e4, gain=0.3, speed=0.3, chunk=200, tol=0.05, max_chunks=3000):
+def compact_isotropic(x, r, box, pressure, kn=1.0e4, gain=0.3, speed=0.3, chunk=500, tol=0.05, max_chunks=2000):
     """Isotropic compaction (compaction isotrope) of frictionless grains (restitution 0.2, no
     gravity) in a box whose 4 walls move inward until the pressure they feel is the target and
     the grains are at rest.
@@ -119,9 +121,10 @@ def compact_isotropic(x, r, box, pressure, kn=1.0e4, gain=0.3, speed=0.3, chunk=
             set_wall_speed(sim, float(np.clip(u, -speed, speed)))
             sim.step(chunk)
             p = float(np.mean(wall_pressures(sim)))
-            e = sim.energies()
-            if abs(p / pressure - 1.0) < tol and e["kinetic"] < 1e-4 * e["elastic"]:
-                return sim.state()["x"], current_box(sim)
+            if abs(p / pressure - 1.0) < tol:       # only then is the energy worth reading
+                e = sim.energies()
+                if e["kinetic"] < 1e-4 * e["elastic"]:
+                    return sim.state()["x"], current_box(sim)
     raise RuntimeError(f"compact_isotropic: pressure {p:.4g} (target {pressure:.4g}) not reached at rest after "
                        f"{max_chunks} chunks; fix: more chunks, or a looser tolerance")
     ### END SOLUTION

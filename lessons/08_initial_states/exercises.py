@@ -1,0 +1,70 @@
+"""Lesson 8 -- initial states (génération d'un état initial).
+
+A simulation starts from grains that do not overlap. The lecture's geometric methods, simplest first:
+
+- a fixed grid (grille fixe): one grain per site, pitch = the largest diameter: cheap, loose;
+- the hexagonal lattice: equal disks, each touching 6 others: the densest packing in 2D,
+  pi / (2 sqrt 3) = 0.9069;
+- random placement (mise en place aléatoire, random sequential addition): draw a position, keep it
+  if the grain overlaps no grain already placed; it saturates at 0.547 for equal disks;
+- potential minimisation (minimisation de potentiel): drop each grain from above onto the pile.
+
+Densities here are packing fractions: grain area over container area.
+"""
+import math
+
+import numpy as np
+
+
+def grid_packing(r, box):
+    """Place grains of radii r (any sizes) on a square grid of pitch = the largest diameter, filling
+    the box [x0, y0, x1, y1] row by row from the bottom left (grain k on the k-th site).
+
+    Returns x (n, 2). Raise ValueError when the box has fewer sites than grains.
+    """
+    r = np.asarray(r, float)
+    x0, y0, x1, y1 = box
+    raise NotImplementedError("pitch d = 2 max(r); sites at x0 + d/2 + a d (a = 0, 1, ... while the site fits), same in y.")
+
+
+def hex_lattice(radius, box):
+    """Equal disks of this radius on the hexagonal (triangular) lattice, as many as fit in the box
+    [x0, y0, x1, y1] (every disk inside it): rows sqrt(3) r apart, every other row shifted by r.
+
+    Returns x (n, 2).
+    """
+    x0, y0, x1, y1 = box
+    r = float(radius)
+    raise NotImplementedError("row k sits at y = y0 + r + k sqrt(3) r; odd rows start at x0 + 2 r, even ones at x0 + r; keep the centres within r of no wall.")
+
+
+def rsa(radius, L, attempts, seed=0):
+    """Random sequential addition of equal disks in a periodic square of side L.
+
+    Draw `attempts` uniform positions one after the other (rng = np.random.default_rng(seed)); keep a
+    position when the disk overlaps no disk kept so far, the distance taken across the periodic
+    edges (minimum image). Returns (x, accepted_at): x (n, 2) the kept centres in the order kept,
+    accepted_at (n,) the index of the attempt that placed each one.
+    """
+    rng = np.random.default_rng(seed)
+    raise NotImplementedError("draw all positions at once; for speed keep the placed disks in square cells of side >= 2 r (a dict), and test a candidate only against the 3 x 3 cells around it, wrapping the cell indices (modulo) and the distances (d - L round(d / L)).")
+
+
+def drop_height(xc, r, x_pile, r_pile):
+    """A disk of radius r falls straight down at abscissa xc onto a floor at y = 0 and a pile of
+    disks (centres x_pile (m, 2), radii r_pile (m,)). Return the height of its centre when it first
+    touches the floor or a pile disk (it stops there: no rolling).
+    """
+    x_pile = np.asarray(x_pile, float).reshape(-1, 2)
+    r_pile = np.asarray(r_pile, float)
+    raise NotImplementedError("on the floor: y = r. On pile disk j, when |xc - x_j| < r + r_j: y = y_j + sqrt((r + r_j)^2 - (xc - x_j)^2). It stops at the highest of these.")
+
+
+def deposit(radii, width, seed=0):
+    """Build a pile in a container 0 <= x <= width by dropping the grains one by one, in the given
+    order, at a random abscissa (uniform in [r, width - r], rng = np.random.default_rng(seed)),
+    each stopping where drop_height says. Returns x (n, 2).
+    """
+    rng = np.random.default_rng(seed)
+    radii = np.asarray(radii, float)
+    raise NotImplementedError("one rng.uniform(r, width - r) per grain, in order; drop_height against the grains already placed.")
