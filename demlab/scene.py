@@ -81,8 +81,6 @@ class Run:
 
 
 PARTICLE_KEYS = {"x", "r", "v", "omega", "density", "file", "fixed"}
-PACKING_KEYS = {"method", "n", "radius", "box", "seed", "fraction", "saturate", "container", "variant",
-                "lattice", "iterations"}
 TOP_KEYS = {"particles", "packing", "contact", "walls", "run", "name"}
 
 
@@ -312,8 +310,7 @@ class Scene:
                         raise SceneError(f"particles.{k} is missing; fix: give x = [[x, y], ...] and r = [...] or file = \"grains.csv\"")
                 x, r, v, om = p["x"], p["r"], p.get("v"), p.get("omega")
             return cls(x=x, r=r, v=v, omega=om, density=p.get("density", 1.0), fixed=p.get("fixed"), **kw)
-        req = dict(d["packing"])
-        _keys(req, PACKING_KEYS, "[packing]", "packing.")
+        req = dict(d["packing"])      # demlab.packing checks its own keys (each method has options)
         density = 1.0
         pk = run_packer(req)
         return cls(x=pk.x, r=pk.r, density=density, packing=req, **kw)

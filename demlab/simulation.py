@@ -528,6 +528,28 @@ class Simulation:
             out[w] += fn * nvec - ft * np.array([-nvec[1], nvec[0]])
         return out
 
+    def scale_velocities(self, factor: float) -> None:
+        """Multiply every grain's velocity and spin by `factor` (0 <= factor <= 1): a background
+        drag between chunks (compaction protocols use it). The kinetic energy removed is booked
+        as dissipated, so the energy balance still closes."""
+        self._ensure_open()
+        if not (isinstance(factor, (int, float)) and 0.0 <= factor <= 1.0):
+            raise SceneError(f"scale_velocities({factor!r}): the factor must lie in [0, 1]")
+        e, n = self.eng, self.n
+        o = self.order
+        m, inertia = self.scene.m[o], self.scene.inertia[o]
+        mobile = ~self.scene.fixed[o]
+        v, om = e.v.to_numpy(), e.om.to_numpy()
+        lost = 0.5 * (1.0 - factor ** 2) * (m * np.einsum("ij,ij->i", v[:n], v[:n]) + inertia * om[:n] ** 2)
+        v[:n] *= factor
+        om[:n] *= factor
+        e.v.from_numpy(v)
+        e.om.from_numpy(om)
+        if self.cfg.energy:
+            d = e.e_diss.to_numpy()
+            d[:n] += np.where(mobile, lost, 0.0)
+            e.e_diss.from_numpy(d)
+
     def set_radii(self, r) -> None:
         """Change the radii (input order; masses follow the density), e.g. to compact by growing
         grains. The neighbour list is rebuilt at the next step."""

@@ -281,19 +281,13 @@ def _kinetic(scene, st) -> float:
 
 
 def _drag(sim, factor: float) -> None:
-    """Background viscous damping: multiply every grain's (half-step) velocity by ``factor``.
+    """Background viscous damping: every grain's velocity times ``factor`` (Simulation.scale_velocities).
 
     Frictionless grains dissipate only through normal dashpots, and a dense frictionless fluid
     cools slowly (collective sliding flows dissipate almost nothing), so compaction protocols add
-    a drag on every grain, as DEM codes do (a "global" damping). Done here on the engine's
-    velocity fields between chunks; an engine-side drag would avoid the transfers."""
-    if factor == 1.0:
-        return
-    e, n = sim.eng, sim.n
-    for fld in (e.v, e.om):
-        a = fld.to_numpy()
-        a[:n] *= factor
-        fld.from_numpy(a)
+    a drag on every grain, as DEM codes do (a "global" damping)."""
+    if factor != 1.0:
+        sim.scale_velocities(factor)
 
 
 def _positive(value, name):
