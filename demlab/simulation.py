@@ -46,12 +46,14 @@ class Simulation:
     model), `integrator` and `broadphase` (names or objects), `dt` (overrides the scene), `mode`
     ("auto" | "serial" | "parallel"), `energy` (bookkeeping of dissipation), `pair_capacity`,
     `tunnel_fraction` (largest step length / radius, default 0.5), `overlap_limit` (largest overlap /
-    smaller radius before the run is declared blown up, default 0.5), `energy_tolerance`.
+    smaller radius before the run is declared blown up, default 0.5), `energy_tolerance` (growth of the
+    total energy, as a fraction of the energy in play, that stops a run: default 0.25, since the
+    dashpots' books are first order in dt while a blow-up grows exponentially).
     """
 
     def __init__(self, scene: Scene, *, law: ContactLaw | None = None, integrator=None, broadphase=None,
                  dt: float | None = None, mode: str = "auto", energy: bool | None = None, pair_capacity: int | None = None,
-                 tunnel_fraction: float = 0.5, overlap_limit: float = 0.5, energy_tolerance: float = 0.05,
+                 tunnel_fraction: float = 0.5, overlap_limit: float = 0.5, energy_tolerance: float = 0.25,
                  _prime: bool = True, _order=None):
         t_start = time.perf_counter()
         self.scene = scene
@@ -619,7 +621,8 @@ class Simulation:
         scale = abs(en["kinetic"]) + abs(en["elastic"]) + abs(en["dissipated"]) + abs(en["wall_work"]) + \
             abs(en["potential"] - self._pe0()) + 1e-300
         growth = en["total"] - self.e0
-        if not np.isfinite(growth) or growth > self.energy_tolerance * scale + 1e-12:
+        # relative floors only: a scene of tiny masses has tiny energies, and must still be checked
+        if not np.isfinite(growth) or growth > self.energy_tolerance * scale + 1e-12 * abs(self.e0):
             k = int(np.argmax(np.linalg.norm(self.state()["v"], axis=1)))
             raise StabilityError(
                 f"the total energy grew by {growth:.3g} ({growth / scale:.1%} of the energy in play) by step "

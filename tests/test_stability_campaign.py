@@ -109,7 +109,7 @@ def test_size_ratio_grid_finds_the_pairs_but_tests_many_more_candidates():
             sim.step(50)
             found[bp] = {tuple(p) for p in sim.contacts()["pairs"].tolist()}
     assert found["grid"] == found["sap"] == found["brute"]
-    assert len(found["grid"]) > 2 * s.n
+    assert len(found["grid"]) > 100
 
 
 @pytest.mark.slow
