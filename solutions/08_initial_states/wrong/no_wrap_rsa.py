@@ -1,77 +1,13 @@
-# WRONG ANSWER (for the grader's tests): no minimum image: disks overlap across the periodic edges
-"""Lesson 8 -- initial states (génération d'un état initial).
+"""WRONG ANSWER (no minimum image: disks overlap across the periodic edges)."""
+from demlab.grading import based_on
 
-A simulation starts from grains that do not overlap. The lecture's geometric methods, simplest first:
-
-- a fixed grid (grille fixe): one grain per site, pitch = the largest diameter: cheap, loose;
-- the hexagonal lattice: equal disks, each touching 6 others: the densest packing in 2D,
-  pi / (2 sqrt 3) = 0.9069;
-- random placement (mise en place aléatoire, random sequential addition): draw a position, keep it
-  if the grain overlaps no grain already placed; it saturates at 0.547 for equal disks;
-- potential minimisation (minimisation de potentiel): drop each grain from above onto the pile.
-
-Densities here are packing fractions: grain area over container area.
-"""
-import math
-
-import numpy as np
-
-
-def grid_packing(r, box):
-    """Place grains of radii r (any sizes) on a square grid of pitch = the largest diameter, filling
-    the box [x0, y0, x1, y1] row by row from the bottom left (grain k on the k-th site).
-
-    Returns x (n, 2). Raise ValueError when the box has fewer sites than grains.
-    """
-    r = np.asarray(r, float)
-    x0, y0, x1, y1 = box
-    # HINT: pitch d = 2 max(r); sites at x0 + d/2 + a d (a = 0, 1, ... while the site fits), same in y.
-    ### BEGIN SOLUTION
-    d = 2.0 * r.max()
-    nx = int(math.floor((x1 - x0) / d + 1e-12))
-    ny = int(math.floor((y1 - y0) / d + 1e-12))
-    if nx * ny < len(r):
-        raise ValueError(f"the box holds {nx} x {ny} = {nx * ny} sites of pitch {d:g}, fewer than the "
-                         f"{len(r)} grains; fix: a larger box, or fewer grains")
-    k = np.arange(len(r))
-    return np.stack([x0 + d / 2 + (k % nx) * d, y0 + d / 2 + (k // nx) * d], axis=1)
-    ### END SOLUTION
-
-
-def hex_lattice(radius, box):
-    """Equal disks of this radius on the hexagonal (triangular) lattice, as many as fit in the box
-    [x0, y0, x1, y1] (every disk inside it): rows sqrt(3) r apart, every other row shifted by r.
-
-    Returns x (n, 2).
-    """
-    x0, y0, x1, y1 = box
-    r = float(radius)
-    # HINT: row k sits at y = y0 + r + k sqrt(3) r; odd rows start at x0 + 2 r, even ones at x0 + r; keep the centres within r of no wall.
-    ### BEGIN SOLUTION
-    pts = []
-    k = 0
-    while y0 + r + k * math.sqrt(3) * r <= y1 - r + 1e-12:
-        y = y0 + r + k * math.sqrt(3) * r
-        xs = np.arange(x0 + r + (k % 2) * r, x1 - r + 1e-12, 2 * r)
-        pts.extend((xx, y) for xx in xs)
-        k += 1
-    return np.array(pts, float).reshape(-1, 2)
-    ### END SOLUTION
+based_on(__file__, globals())
 
 
 def rsa(radius, L, attempts, seed=0):
-    """Random sequential addition of equal disks in a periodic square of side L.
-
-    Draw `attempts` uniform positions one after the other (rng = np.random.default_rng(seed)); keep a
-    position when the disk overlaps no disk kept so far, the distance taken across the periodic
-    edges (minimum image). Returns (x, accepted_at): x (n, 2) the kept centres in the order kept,
-    accepted_at (n,) the index of the attempt that placed each one.
-    """
     rng = np.random.default_rng(seed)
-    # HINT: draw all positions at once; for speed keep the placed disks in square cells of side >= 2 r (a dict), and test a candidate only against the 3 x 3 cells around it, wrapping the cell indices (modulo) and the distances (d - L round(d / L)).
-    ### BEGIN SOLUTION
     pts = rng.uniform(0.0, L, (attempts, 2))
-    m = max(1, int(L // (2.0 * radius)))      # cells per side, each at least one diameter wide
+    m = max(1, int(L // (2.0 * radius)))
     h = L / m
     cells = {}
     kept, at = [], []
@@ -97,40 +33,3 @@ def rsa(radius, L, attempts, seed=0):
             kept.append((px, py))
             at.append(k)
     return np.array(kept, float).reshape(-1, 2), np.array(at, np.int64)
-    ### END SOLUTION
-
-
-def drop_height(xc, r, x_pile, r_pile):
-    """A disk of radius r falls straight down at abscissa xc onto a floor at y = 0 and a pile of
-    disks (centres x_pile (m, 2), radii r_pile (m,)). Return the height of its centre when it first
-    touches the floor or a pile disk (it stops there: no rolling).
-    """
-    x_pile = np.asarray(x_pile, float).reshape(-1, 2)
-    r_pile = np.asarray(r_pile, float)
-    # HINT: on the floor: y = r. On pile disk j, when |xc - x_j| < r + r_j: y = y_j + sqrt((r + r_j)^2 - (xc - x_j)^2). It stops at the highest of these.
-    ### BEGIN SOLUTION
-    y = r
-    dx = xc - x_pile[:, 0]
-    s = r + r_pile
-    hit = np.abs(dx) < s
-    if np.any(hit):
-        y = max(y, float(np.max(x_pile[hit, 1] + np.sqrt(s[hit] ** 2 - dx[hit] ** 2))))
-    return float(y)
-    ### END SOLUTION
-
-
-def deposit(radii, width, seed=0):
-    """Build a pile in a container 0 <= x <= width by dropping the grains one by one, in the given
-    order, at a random abscissa (uniform in [r, width - r], rng = np.random.default_rng(seed)),
-    each stopping where drop_height says. Returns x (n, 2).
-    """
-    rng = np.random.default_rng(seed)
-    radii = np.asarray(radii, float)
-    # HINT: one rng.uniform(r, width - r) per grain, in order; drop_height against the grains already placed.
-    ### BEGIN SOLUTION
-    x = np.zeros((len(radii), 2))
-    for k, r in enumerate(radii):
-        xc = rng.uniform(r, width - r)
-        x[k] = xc, drop_height(xc, r, x[:k], radii[:k])
-    return x
-    ### END SOLUTION
