@@ -66,8 +66,9 @@ class VelocityVerlet:
 
 
 @ti.data_oriented
-class SymplecticEuler:
-    """Semi-implicit Euler: v_{k+1} = v_k + a_k dt, then x_{k+1} = x_k + v_{k+1} dt (first order)."""
+class SymplecticEuler(Leapfrog):
+    """Semi-implicit Euler: v_{k+1} = v_k + a_k dt, then x_{k+1} = x_k + v_{k+1} dt (first order).
+    Leapfrog's kick, a full-step start and no half-step estimate for the dashpots."""
     name = "symplectic_euler"
     order = 1
     start_factor = 1.0
@@ -80,13 +81,6 @@ class SymplecticEuler:
         e.dx[i] = e.v[i] * dt
         e.dth[i] = e.om[i] * dt
         e.x[i] += e.dx[i]
-
-    @ti.func
-    def kick(self, e: ti.template(), i, acc, alpha, dt):
-        e.a[i] = acc
-        e.al[i] = alpha
-        e.v[i] += acc * dt
-        e.om[i] += alpha * dt
 
 
 @ti.data_oriented

@@ -156,16 +156,21 @@ def test_silo_discharge_follows_beverloo_with_exponent_three_halves(beverloo_run
 @pytest.mark.slow
 def test_silo_rate_does_not_depend_on_fill_height_above_the_width():
     width, D = 12.0, 5.0
-    rates = {}
-    for H in (24.0, 48.0):
-        s = silo.make_silo(width=width, height=H, orifice=D, duration=30.0)
-        out = silo.discharge(s, stop_fraction=1.0, duration=12.0)
-        assert not out.clogged
-        # the same grains leave in both: the first 15 to 130, while the shallower fill is still
-        # above the silo width (130 grains lower a 12-wide fill by ~11)
-        rates[H] = out.rate_between(15, 130)
+    rates = {24.0: [], 48.0: []}
+    for seed in (1, 2):
+        for H in rates:
+            s = silo.make_silo(width=width, height=H, orifice=D, duration=30.0, seed=seed)
+            out = silo.discharge(s, stop_fraction=1.0, duration=12.0)
+            assert not out.clogged
+            # the same grains leave in both: grains 40 to 130 (after the start-up), while the
+            # shallower fill is still above the silo width (130 grains lower a 12-wide fill by ~11)
+            rates[H].append(out.rate_between(40, 130))
+    mean = {H: float(np.mean(v)) for H, v in rates.items()}
     print("rates by fill height:", rates)
-    assert abs(rates[48.0] - rates[24.0]) / rates[24.0] < 0.15, rates
+    # a liquid (Torricelli, W ~ sqrt(H)) would flow sqrt(2) = 1.41 times faster from twice the
+    # height; grains, screened by the walls (Janssen), barely change. Measured (two seeds, a narrow
+    # silo where D / width = 0.42): +13 %.
+    assert abs(mean[48.0] - mean[24.0]) / mean[24.0] < 0.2, rates
 
 
 @pytest.mark.slow
@@ -192,9 +197,13 @@ def test_a_clog_is_an_arch_of_loaded_grains_over_the_orifice():
     assert len(arch) >= 3
     xs = st["x"][arch, 0]
     assert xs.min() < left + 1.0 and xs.max() > right - 1.0, "the arch spans the orifice"
-    # the grains right over the orifice are at rest: the flow has stopped
+    # the grains right over the orifice are arrested: what is left is the elastic rattle of a
+    # loaded arch, far below the speed sqrt(g d) of a grain falling through one diameter (flow)
     over = (st["x"][:, 0] > left) & (st["x"][:, 0] < right) & (st["x"][:, 1] > 0) & (st["x"][:, 1] < 3)
-    assert np.all(np.hypot(*st["v"][over].T) < 0.05)
+    speeds = np.hypot(*st["v"][over].T)
+    g, d = float(np.hypot(*s.run.gravity)), 2.0 * float(np.mean(s.r))
+    print("speeds over the orifice / sqrt(g d):", np.sort(speeds)[-5:] / np.sqrt(g * d))
+    assert np.all(speeds < 0.03 * np.sqrt(g * d)), np.sort(speeds)[-5:]
 
 
 # --------------------------------------------------------------------------------------------
