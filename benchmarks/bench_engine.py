@@ -35,10 +35,13 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--steps", type=int, default=1000)
+    ap.add_argument("--sections", type=int, nargs="*", default=[1, 2, 3, 4])
     a = ap.parse_args()
     steps = a.steps
-    print("== 1. demlab vs LAMMPS, same run, same cores (grid broad phase, f64; energy bookkeeping off) ==")
+    print("== 1. demlab vs LAMMPS, same run, same cores (grid broad phase; energy bookkeeping off) ==")
     cases = [(1, 1), (1, 2)] if a.quick else [(1, 1), (1, 2), (4, 2)]
+    if 1 not in a.sections:
+        cases = []
     for tiles, cores in cases:
         st = steps if tiles == 1 else max(steps // 2, 200)
         lam = time_lammps(tiles, st, ranks=cores)
@@ -52,7 +55,7 @@ def main():
     if a.quick:
         return
     print("\n== 2. cost per grain, grid broad phase, f64, 1 thread and 2 threads ==")
-    for threads in (1, 2):
+    for threads in ((1, 2) if 2 in a.sections else ()):
         base = None
         for n_limit, tiles in ((1000, 1), (3000, 1), (None, 1), (None, 4), (None, 16)):
             st = steps if tiles == 1 else max(steps // (2 if tiles == 4 else 5), 100)
@@ -64,11 +67,13 @@ def main():
             base = base or ns
             print(f"  threads={threads} {fmt(d)}   {ns:6.1f} ns/particle-step  ({ns / base:.2f}x the 1k cost)")
     print("\n== 3. broad phases (1 thread, f64) ==")
-    for bp in ("brute", "grid", "sap", "delaunay"):
+    for bp in (("brute", "grid", "sap", "delaunay") if 3 in a.sections else ()):
         for n_limit in (1000, 3000):
             d = demlab_row(tiles=1, steps=200, n_limit=n_limit, broadphase=bp, threads=1)
             print(f"  {bp:8s} {fmt(d)}  rebuilds={d.get('rebuilds')}")
     print("\n== 4. leaving physics out (10k, 1 thread, f64) ==")
+    if 4 not in a.sections:
+        return
     fr = demlab_row(tiles=1, steps=steps, threads=1)
     nofr = demlab_row(tiles=1, steps=steps, threads=1, friction=False)
     print(f"  with friction   {fmt(fr)}")

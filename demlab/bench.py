@@ -34,14 +34,18 @@ def settled_scene(tiles: int = 1, steps: int = 1000, broadphase: str = "grid", p
     from .walls import Wall
     from .scene import read_csv
     rows = read_csv(os.path.join(find_bench_dir(), "settled_10k.csv"))
+    width = W_TILE
     if n_limit:
-        rows = rows[np.argsort(rows[:, 1], kind="stable")[:n_limit]]   # the bottom layers: still settled
-    x = np.concatenate([rows[:, :2] + [t * W_TILE, 0.0] for t in range(tiles)])
+        # a slice of the whole depth, x + r <= width, closed by a wall at x = width: the same
+        # pile, fewer grains (cost per grain comparable with the full scene)
+        width = W_TILE * n_limit / len(rows)
+        rows = rows[rows[:, 0] + rows[:, 2] <= width]
+    x = np.concatenate([rows[:, :2] + [t * width, 0.0] for t in range(tiles)])
     r = np.tile(rows[:, 2], tiles)
     kn = 1.0e5
     contact = Contact(kn=kn, gamma_n_mass=200.0, kt=kn * 2.0 / 7.0, mu=0.5, gamma_t_mass=100.0) if friction else \
         Contact(kn=kn, gamma_n_mass=200.0)
-    walls = [Wall.line((0.0, 0.0), (1.0, 0.0)), Wall.line((W_TILE * tiles, 0.0), (-1.0, 0.0)),
+    walls = [Wall.line((0.0, 0.0), (1.0, 0.0)), Wall.line((width * tiles, 0.0), (-1.0, 0.0)),
              Wall.line((0.0, 0.0), (0.0, 1.0))]
     run = Run(gravity=(0.0, -10.0), dt=2.0e-4, steps=steps, broadphase=broadphase, skin=0.3,
               neighbor_every=1000000, output_every=steps, precision=precision,
@@ -91,8 +95,9 @@ def time_lammps(tiles=1, steps=1000, ranks=1):
 def _child(args):
     """Run one demlab timing in a fresh process (threads and precision are per process)."""
     env = dict(os.environ, DEMLAB_THREADS=str(args["threads"]))
+    kw = {k: v for k, v in args.items() if k != "threads"}
     code = ("import json,sys; from demlab.bench import time_demlab; "
-            f"print('RESULT', json.dumps(time_demlab(**{json.dumps({k: v for k, v in args.items() if k != 'threads'})})))")
+            f"print('RESULT', json.dumps(time_demlab(**json.loads({json.dumps(json.dumps(kw))}))))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
     for line in out.stdout.splitlines():
         if line.startswith("RESULT "):

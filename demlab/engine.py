@@ -134,10 +134,13 @@ class Engine:
         self._tree.destroy()
 
     def _estimate_bytes(self):
-        b = 8 if self.cfg.precision == "f64" else 4
-        per_grain = b * (2 * 6 + 8) + 4 * 8
-        per_pair = b * 8 + 4 * 6
-        return self.N_cap * per_grain + self.P * per_pair + self.C * 12 + self.N_cap * self.W * 3 * b
+        """Bytes held by this engine's fields (what the scene's physics made it allocate)."""
+        total = 0
+        for f in vars(self).values():
+            if isinstance(f, ti.Field):
+                comps = f.n * f.m if isinstance(f, ti.MatrixField) else 1
+                total += int(np.prod(f.shape)) * comps * (4 if f.dtype in (ti.f32, ti.i32, ti.u32) else 8)
+        return total
 
     # ------------------------------------------------------------------ small helpers
     @ti.func

@@ -31,8 +31,10 @@ from .errors import FaultError, SceneError, StabilityError
 from .io import atomic_savez
 from .scene import Scene
 
-# scenes below this many grains run serially in one launch per chunk (launch overhead dominates)
-SERIAL_BELOW = 3000
+# scenes below this many grains run serially in one launch per chunk: measured on 2 cores
+# (benchmarks/bench_engine.py), one thread without launch overhead beats two threads with it up
+# to some 20k grains (10k: 0.75 ms/step serial, 1.03 ms/step parallel)
+SERIAL_BELOW = 20000
 
 
 def _next_pow2(k: int) -> int:
