@@ -49,13 +49,13 @@ class Simulation:
     ("auto" | "serial" | "parallel"), `energy` (bookkeeping of dissipation), `pair_capacity`,
     `tunnel_fraction` (largest step length / radius, default 0.5), `overlap_limit` (largest overlap /
     smaller radius before the run is declared blown up, default 0.5), `energy_tolerance` (growth of the
-    total energy, as a fraction of the energy in play, that stops a run: default 0.25, since the
-    dashpots' books are first order in dt while a blow-up grows exponentially).
+    total energy, as a fraction of the energy in play, that stops a run: default 0.10; the dashpots'
+    books are first order in dt, a settling grain at 0.9 x the critical step reads about +6 %).
     """
 
     def __init__(self, scene: Scene, *, law: ContactLaw | None = None, integrator=None, broadphase=None,
                  dt: float | None = None, mode: str = "auto", energy: bool | None = None, pair_capacity: int | None = None,
-                 tunnel_fraction: float = 0.5, overlap_limit: float = 0.5, energy_tolerance: float = 0.25,
+                 tunnel_fraction: float = 0.5, overlap_limit: float = 0.5, energy_tolerance: float = 0.10,
                  _prime: bool = True, _order=None):
         t_start = time.perf_counter()
         self.scene = scene
