@@ -75,7 +75,7 @@ class Config:
 class Engine:
     # int status slots (st) and float slots (sf)
     N, NW, NV, STEP, LAST, STAGE, HALT, G1, G2, NPAIRS, NEED, NBUILD, OVF, NFAULT, FORCE, MOVED, PRIME = range(17)
-    DT, MAXD2, HVAL, T0 = range(4)
+    DT, HVAL = range(2)
     # parameter slots (prm)
     KN, CN, KT, CT, MU, MUR, KR, GX, GY, SKIN, TUNNELF, OVERLAPF, H, START = range(14)
     # halt codes, for the modules whose @ti.func receive the engine

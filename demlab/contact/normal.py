@@ -23,8 +23,3 @@ class LinearSpringDashpot:
         """delta_n, ddelta_n_dt: overlap (length, < 0 in contact) and its rate (length/time).
         Returns F_n (force, positive pushes the grains apart)."""
         return -kn * delta_n - gamma_n * ddelta_n_dt
-
-    @staticmethod
-    def energy(delta_n, kn):
-        """Elastic energy stored in the spring (numpy or float)."""
-        return 0.5 * kn * delta_n ** 2
