@@ -107,8 +107,10 @@ class Engine:
         # walls and their per-(grain, wall) springs
         if cfg.walls:
             self.wall_kind = ti.field(ti.i32)
-            self.wall_p, self.wall_q, self.wall_v = vec(), vec(), vec()
-            fb.dense(ti.i, W).place(self.wall_kind, self.wall_p, self.wall_q, self.wall_v)
+            self.wall_p, self.wall_q, self.wall_v, self.wall_ref = vec(), vec(), vec(), vec()
+            fb.dense(ti.i, W).place(self.wall_kind, self.wall_p, self.wall_q, self.wall_v, self.wall_ref)
+            self.wnear = ti.field(ti.i32)      # grain i may touch a wall before the next rebuild
+            fb.dense(ti.i, N).place(self.wnear)
             self.wfn, self.wft = sca(), sca()
             fb.dense(ti.i, N * W).place(self.wfn, self.wft)
             if cfg.friction:
@@ -126,7 +128,7 @@ class Engine:
             fb.dense(ti.i, C).place(self.cell_count, self.cell_fill)
             fb.dense(ti.i, C + 1).place(self.cell_start)
         self.blk = ti.field(ti.i32)
-        fb.dense(ti.i, max(N, C, 2 * P) // SCAN_BLOCK + 2).place(self.blk)
+        fb.dense(ti.i, max(N, C) // SCAN_BLOCK + 2).place(self.blk)
         self._tree = fb.finalize()
         self.bytes = self._estimate_bytes()
 
@@ -228,17 +230,13 @@ class Engine:
                     self.fault(TUNNEL, i, -1, ti.sqrt(step2) / self.r[i])
                 if not (ti.abs(self.x[i][0]) < 1e300 and ti.abs(self.x[i][1]) < 1e300):
                     self.fault(NAN, i, -1, 0.0)
-        if ti.static(self.cfg.walls):
-            # walls move with the grains, to time k (the host may change a velocity between steps)
-            for w in range(self.st[Engine.NW]):
-                if self.go() and self.st[Engine.PRIME] == 0 and self.st[Engine.STAGE] == 0:
-                    self.wall_p[w] += self.wall_v[w] * dt
-                    if self.wall_kind[w] == 1:
-                        self.wall_q[w] += self.wall_v[w] * dt
 
     @ti.func
     def decide_rebuild(self, inline_rebuild: ti.template()):
         if self.go():
+            if ti.static(self.cfg.walls):
+                if self.st[Engine.PRIME] == 0 and self.st[Engine.STAGE] == 0:
+                    self.move_walls()
             self.st[Engine.STAGE] = 1
             k = self.st[Engine.STEP] + 1
             need = 0
@@ -254,6 +252,20 @@ class Engine:
             elif ti.static(not inline_rebuild):
                 if need == 1:
                     self.st[Engine.HALT] = REBUILD
+
+    @ti.func
+    def move_walls(self):
+        """Walls move with the grains, to time k (the host may change a velocity between steps);
+        a few walls: a serial loop inside the decision task, not a parallel task of its own."""
+        dt = ti.cast(self.sf[Engine.DT], self.fp)
+        half_skin = 0.5 * self.prm[Engine.SKIN]
+        for w in range(self.st[Engine.NW]):
+            self.wall_p[w] += self.wall_v[w] * dt
+            if self.wall_kind[w] == 1:
+                self.wall_q[w] += self.wall_v[w] * dt
+            d = self.wall_p[w] - self.wall_ref[w]
+            if d.dot(d) > half_skin * half_skin:
+                self.st[Engine.MOVED] = 1
 
     @ti.func
     def end_step(self):
@@ -365,19 +377,14 @@ class Engine:
                         self.pdiss[q] = released
 
     @ti.func
-    def wall_contact(self, i, w):
-        """Force and torque of wall w on grain i (the same law, m* = m_i, r_eff = r_i)."""
-        f = ti.Vector([0.0, 0.0])
-        tq, diss, work = 0.0, 0.0, 0.0
-        dt = ti.cast(self.sf[Engine.DT], self.fp)
-        vw = self.wall_v[w]
+    def wall_gap(self, i, w):
+        """delta_n of grain i against wall w (a line: p, unit normal q; a segment p-q), and the
+        unit vector n from the grain's centre towards the wall."""
         ri = self.r[i]
-        # n points from the grain's centre towards the wall
         n = ti.Vector([0.0, 0.0])
         dn = 1.0
         if self.wall_kind[w] == 0:
-            s = (self.x[i] - self.wall_p[w]).dot(self.wall_q[w])
-            dn = s - ri
+            dn = (self.x[i] - self.wall_p[w]).dot(self.wall_q[w]) - ri
             n = -self.wall_q[w]
         else:
             a = self.wall_p[w]
@@ -388,6 +395,17 @@ class Engine:
             dn = dist - ri
             if dist > 0:
                 n = d / dist
+        return dn, n
+
+    @ti.func
+    def wall_contact(self, i, w):
+        """Force and torque of wall w on grain i (the same law, m* = m_i, r_eff = r_i)."""
+        f = ti.Vector([0.0, 0.0])
+        tq, diss, work = 0.0, 0.0, 0.0
+        dt = ti.cast(self.sf[Engine.DT], self.fp)
+        vw = self.wall_v[w]
+        ri = self.r[i]
+        dn, n = self.wall_gap(i, w)
         k = i * self.W + w
         if dn < 0.0:
             t = ti.Vector([-n[1], n[0]])
@@ -435,35 +453,33 @@ class Engine:
                 tq = 0.0
                 diss = ti.f64(0.0)      # energy books stay f64 in an f32 run
                 ri = self.r[i]
-                for s in range(self.inc_start[i], self.inc_start[i + 1]):
-                    c = self.inc[s]
-                    if c > 0:
-                        q = c - 1
-                        f += self.pf[q]
-                        tq += (ri + self.parm[q]) * self.pft[q]
-                        if ti.static(self.cfg.rolling):
-                            tq += self.pmr[q]
-                        if ti.static(self.cfg.energy):
-                            diss += 0.5 * self.pdiss[q]
-                    else:
-                        q = -c - 1
-                        f -= self.pf[q]
-                        tq += (ri + self.parm[q]) * self.pft[q]
-                        if ti.static(self.cfg.rolling):
-                            tq -= self.pmr[q]
-                        if ti.static(self.cfg.energy):
-                            diss += 0.5 * self.pdiss[q]
-                if ti.static(self.cfg.walls):
-                    work = 0.0
-                    for w in range(self.st[Engine.NW]):
-                        fw, tw, dw, ww = self.wall_contact(i, w)
-                        f += fw
-                        tq += tw
-                        diss += dw
-                        work += ww
+                for q in range(self.nb_start[i], self.nb_start[i + 1]):      # pairs i owns
+                    f += self.pf[q]
+                    tq += (ri + self.parm[q]) * self.pft[q]
+                    if ti.static(self.cfg.rolling):
+                        tq += self.pmr[q]
                     if ti.static(self.cfg.energy):
-                        if self.st[Engine.PRIME] == 0:
-                            self.e_wall[i] += work
+                        diss += 0.5 * self.pdiss[q]
+                for s in range(self.inc_start[i], self.inc_start[i + 1]):    # pairs i is partner in
+                    q = self.inc[s]
+                    f -= self.pf[q]
+                    tq += (ri + self.parm[q]) * self.pft[q]
+                    if ti.static(self.cfg.rolling):
+                        tq -= self.pmr[q]
+                    if ti.static(self.cfg.energy):
+                        diss += 0.5 * self.pdiss[q]
+                if ti.static(self.cfg.walls):
+                    if self.wnear[i] == 1:
+                        work = 0.0
+                        for w in range(self.st[Engine.NW]):
+                            fw, tw, dw, ww = self.wall_contact(i, w)
+                            f += fw
+                            tq += tw
+                            diss += dw
+                            work += ww
+                        if ti.static(self.cfg.energy):
+                            if self.st[Engine.PRIME] == 0:
+                                self.e_wall[i] += work
                 if ti.static(self.cfg.energy):
                     if self.st[Engine.PRIME] == 0:      # no time passes in the first force pass
                         self.e_diss[i] += diss

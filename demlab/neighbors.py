@@ -3,8 +3,11 @@ soon as a grain has moved more than skin/2 since the last rebuild (then no conta
 
 Layout (compressed rows, every pair once, owner = the smaller index):
     nb_start[i] .. nb_start[i+1]   the pairs owned by grain i, partners pair_j sorted ascending
-    inc_start[i] .. inc_start[i+1] every pair grain i is in: +(q+1) as owner, -(q+1) as partner,
-                                   in ascending q, so each grain sums its forces in a fixed order.
+    inc_start[i] .. inc_start[i+1] the pairs grain i is the partner in (their q, ascending), so
+                                   each grain sums its forces in a fixed order: own row, then these.
+Walls get the same treatment, coarser: a grain within skin of a wall at the rebuild is flagged
+(wnear) and only flagged grains evaluate the walls; a wall that has moved skin/2 since the last
+rebuild triggers one, as a grain does.
 A full list is not an error: the count is reported (halt OVERFLOW with the size needed) and the
 host reallocates outside the compiled loop, then resumes the same step (as JAX-MD does).
 """
@@ -28,7 +31,7 @@ def allocate(e, fb, N, P):
         fb.dense(ti.i, P).place(e.pdiss)
     history.allocate(e, fb, P)
     e.inc = ti.field(ti.i32)
-    fb.dense(ti.i, 2 * P).place(e.inc)
+    fb.dense(ti.i, P).place(e.inc)
 
 
 @ti.func
@@ -53,15 +56,13 @@ def rebuild(e: ti.template()):
 
 
 @ti.func
-def _sort_segment(a: ti.template(), lo, hi, by_abs: ti.template()):
-    """Insertion sort of a[lo:hi] (by |a| when by_abs); rows are short (a few partners)."""
+def _sort_segment(a: ti.template(), lo, hi):
+    """Insertion sort of a[lo:hi]; rows are short (a few partners)."""
     for k in range(lo + 1, hi):
         v = a[k]
-        kv = ti.abs(v) if ti.static(by_abs) else v
         m = k - 1
         while m >= lo:
-            km = ti.abs(a[m]) if ti.static(by_abs) else a[m]
-            if km > kv:
+            if a[m] > v:
                 a[m + 1] = a[m]
                 m -= 1
             else:
@@ -72,11 +73,11 @@ def _sort_segment(a: ti.template(), lo, hi, by_abs: ti.template()):
 @ti.func
 def finish(e: ti.template()):
     """Given nb_start and pair_j (any order within a row): sort the rows, hand over the springs,
-    build the incident list, and reset the displacement bookkeeping."""
+    build the incident list, flag the grains near a wall, and reset the displacement bookkeeping."""
     n = e.st[e.N]
     for i in range(n):
         if e.go_build():
-            _sort_segment(e.pair_j, e.nb_start[i], e.nb_start[i + 1], False)
+            _sort_segment(e.pair_j, e.nb_start[i], e.nb_start[i + 1])
             for q in range(e.nb_start[i], e.nb_start[i + 1]):
                 e.pair_i[q] = i
                 history.transfer(e, q, i, e.pair_j[q])
@@ -86,24 +87,24 @@ def finish(e: ti.template()):
     for q in range(total):
         if e.go_build():
             ti.atomic_add(e.jcount[e.pair_j[q]], 1)
-    for i in range(n):
-        if e.go_build():
-            e.jcount[i] += e.nb_start[i + 1] - e.nb_start[i]
     e.scan(e.jcount, e.inc_start, n)
-    for i in range(n):
-        if e.go_build():
-            base = e.inc_start[i]
-            for k in range(e.nb_start[i + 1] - e.nb_start[i]):
-                e.inc[base + k] = e.nb_start[i] + k + 1
     for q in range(total):
         if e.go_build():
             j = e.pair_j[q]
-            s = ti.atomic_add(e.jfill[j], 1)
-            e.inc[e.inc_start[j] + (e.nb_start[j + 1] - e.nb_start[j]) + s] = -(q + 1)
+            e.inc[e.inc_start[j] + ti.atomic_add(e.jfill[j], 1)] = q
     for i in range(n):
         if e.go_build():
-            _sort_segment(e.inc, e.inc_start[i] + e.nb_start[i + 1] - e.nb_start[i], e.inc_start[i + 1], True)
+            _sort_segment(e.inc, e.inc_start[i], e.inc_start[i + 1])
             e.x_ref[i] = e.x[i]
+            if ti.static(e.cfg.walls):
+                # near: the gap can close before the next rebuild (grain and wall move < skin/2 each);
+                # a wall contact still loaded stays evaluated until it opens and its springs reset
+                near = 0
+                for w in range(e.st[e.NW]):
+                    dn, _ = e.wall_gap(i, w)
+                    if dn < e.prm[e.SKIN] or e.wfn[i * e.W + w] != 0.0:
+                        near = 1
+                e.wnear[i] = near
     if e.go_build():
         e.st[e.NPAIRS] = total
         e.st[e.MOVED] = 0
@@ -111,3 +112,6 @@ def finish(e: ti.template()):
         e.st[e.NBUILD] += 1
         e.st[e.NEED] = 0
         e.st[e.FORCE] = 0
+        if ti.static(e.cfg.walls):
+            for w in range(e.st[e.NW]):
+                e.wall_ref[w] = e.wall_p[w]
