@@ -6,13 +6,18 @@ was not listed before starts at zero. Frictionless scenes allocate none of this.
 import taichi as ti
 
 
-def allocate(e, fb, P):
+def allocate(e, P):
+    """The history fields of P pairs: (those every step reads, those only a rebuild reads)."""
+    hot, cold = [], []
     if e.cfg.friction:
         e.pair_dt, e.old_dt = ti.field(e.fp), ti.field(e.fp)
-        fb.dense(ti.i, P).place(e.pair_dt, e.old_dt)
+        hot.append(e.pair_dt)
+        cold.append(e.old_dt)
     if e.cfg.rolling:
         e.pair_dr, e.old_dr, e.pmr = ti.field(e.fp), ti.field(e.fp), ti.field(e.fp)
-        fb.dense(ti.i, P).place(e.pair_dr, e.old_dr, e.pmr)
+        hot += [e.pair_dr, e.pmr]
+        cold.append(e.old_dr)
+    return hot, cold
 
 
 @ti.func

@@ -23,13 +23,17 @@ def allocate(e, fb, N, P):
     e.nb_count, e.jcount, e.jfill = ti.field(ti.i32), ti.field(ti.i32), ti.field(ti.i32)
     fb.dense(ti.i, N).place(e.nb_count, e.jcount, e.jfill)
     e.pair_i, e.pair_j, e.old_j = ti.field(ti.i32), ti.field(ti.i32), ti.field(ti.i32)
-    e.pf = ti.Vector.field(2, fp)
-    e.pft, e.pfn, e.parm = ti.field(fp), ti.field(fp), ti.field(fp)
-    fb.dense(ti.i, P).place(e.pair_i, e.pair_j, e.old_j, e.pf, e.pft, e.pfn, e.parm)
+    e.pf = ti.Vector.field(2, fp)                  # force on the owner
+    e.pft, e.parm = ti.field(fp), ti.field(fp)     # F_t, and delta_n / 2 (lever arms r + delta_n / 2)
+    hot, cold = [e.pair_i, e.pair_j, e.pf, e.pft, e.parm], [e.old_j]
     if e.cfg.energy:
         e.pdiss = ti.field(ti.f64)
-        fb.dense(ti.i, P).place(e.pdiss)
-    history.allocate(e, fb, P)
+        hot.append(e.pdiss)
+    h_hot, h_cold = history.allocate(e, P)
+    # what a step reads and writes of a pair sits in one record (the step is memory-bound on
+    # these CPUs); what only a rebuild reads lies apart
+    fb.dense(ti.i, P).place(*(hot + h_hot))
+    fb.dense(ti.i, P).place(*(cold + h_cold))
     e.inc = ti.field(ti.i32)
     fb.dense(ti.i, P).place(e.inc)
 

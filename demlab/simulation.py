@@ -348,7 +348,7 @@ class Simulation:
         out["nb_start"] = start
         out["pair_j"] = (e.old_j if from_old_list else e.pair_j).to_numpy()[:npairs]
         if not from_old_list:       # the forces of the last step, so contacts() reads right at once
-            for name in ("pf", "pft", "pfn") + (("pmr",) if self.cfg.rolling else ()):
+            for name in ("pf", "pft") + (("pmr",) if self.cfg.rolling else ()):
                 out[name] = getattr(e, name).to_numpy()[:npairs]
         if self.cfg.friction:
             out["pair_dt"] = (e.old_dt if from_old_list else e.pair_dt).to_numpy()[:npairs]
@@ -394,12 +394,12 @@ class Simulation:
         if self.cfg.energy:
             put(e.e_diss, s["e_diss"], e.N_cap)
             put(e.e_wall, s["e_wall"], e.N_cap)
-        for name in ("pf", "pft", "pfn", "pmr"):
+        for name in ("pf", "pft", "pmr"):
             if name in s:
                 put(getattr(e, name), s[name].astype(fp), e.P)
         st = s["st"].copy()
         st[Engine.HALT], st[Engine.NFAULT], st[Engine.FORCE] = 0, 0, 1   # the next step rebuilds the list
-        # pair_i and the incident list from the restored rows (springs handed over unchanged)
+        # the incident list from the restored rows (springs handed over unchanged)
         tmp = st.copy()
         tmp[Engine.NEED] = 1
         e.st.from_numpy(tmp.astype(np.int32))
@@ -452,16 +452,20 @@ class Simulation:
         self._ensure_open()
         e, n, o = self.eng, self.n, self.order
         npairs = int(e.st[Engine.NPAIRS])
-        pi, pj = e.pair_i.to_numpy()[:npairs], e.pair_j.to_numpy()[:npairs]
+        pj = e.pair_j.to_numpy()[:npairs]
+        pi = np.repeat(np.arange(n), np.diff(e.nb_start.to_numpy()[:n + 1]))     # each row's owner
         x = e.x.to_numpy()[:n].astype(float)
         pairs = np.stack([pi, pj], 1)
         dn = _gaps(x, self.scene.r[o], pairs)
         touch = dn < 0
+        # F_n = -F . n (the engine stores the force vector pf = -F_n n + F_t t on the owner)
+        d = x[pj] - x[pi]
+        fn = -np.einsum("ij,ij->i", e.pf.to_numpy()[:npairs].astype(float), d) / np.linalg.norm(d, axis=1)
         # input indices; F_t and delta_t are the same seen from either grain (n and t both flip),
         # the rolling angle theta_r = theta_i - theta_j changes sign with the swap
         a, b = o[pi[touch]], o[pj[touch]]
         swap = np.where(a > b, -1.0, 1.0)
-        out = dict(pairs=np.stack([np.minimum(a, b), np.maximum(a, b)], 1), delta_n=dn[touch], fn=e.pfn.to_numpy()[:npairs][touch].astype(float),
+        out = dict(pairs=np.stack([np.minimum(a, b), np.maximum(a, b)], 1), delta_n=dn[touch], fn=fn[touch],
                    ft=e.pft.to_numpy()[:npairs][touch].astype(float))
         if self.cfg.friction:
             out["delta_t"] = e.pair_dt.to_numpy()[:npairs][touch].astype(float)
