@@ -459,13 +459,13 @@ class Simulation:
         dn = _gaps(x, self.scene.r[o], pairs)
         touch = dn < 0
         # F_n = -F . n (the engine stores the force vector pf = -F_n n + F_t t on the owner)
-        d = x[pj] - x[pi]
-        fn = -np.einsum("ij,ij->i", e.pf.to_numpy()[:npairs].astype(float), d) / np.linalg.norm(d, axis=1)
+        d = x[pj[touch]] - x[pi[touch]]
+        fn = -np.einsum("ij,ij->i", e.pf.to_numpy()[:npairs][touch].astype(float), d) / np.linalg.norm(d, axis=1)
         # input indices; F_t and delta_t are the same seen from either grain (n and t both flip),
         # the rolling angle theta_r = theta_i - theta_j changes sign with the swap
         a, b = o[pi[touch]], o[pj[touch]]
         swap = np.where(a > b, -1.0, 1.0)
-        out = dict(pairs=np.stack([np.minimum(a, b), np.maximum(a, b)], 1), delta_n=dn[touch], fn=fn[touch],
+        out = dict(pairs=np.stack([np.minimum(a, b), np.maximum(a, b)], 1), delta_n=dn[touch], fn=fn,
                    ft=e.pft.to_numpy()[:npairs][touch].astype(float))
         if self.cfg.friction:
             out["delta_t"] = e.pair_dt.to_numpy()[:npairs][touch].astype(float)

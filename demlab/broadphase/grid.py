@@ -2,9 +2,10 @@
 h = largest diameter + skin, each grain tested against the grains of its own and the 8 cells around.
 
 The cells are hashed into a table of fixed size (a power of two, about twice the number of grains),
-so the domain has no edge a grain could leave and memory does not grow with a dilute scene. Two
-cells that share a bucket are told apart by the cell coordinates stored per grain, so a bucket
-visited twice yields no duplicate pair.
+so the domain has no edge a grain could leave and memory does not grow with a dilute scene. Only
+the row is hashed: the cells of a row take consecutive buckets, so the three cells of a stencil row
+are one contiguous run of the binned list (3 runs per grain, not 9 buckets). Two cells that share a
+bucket are told apart by the cell coordinates stored per grain.
 """
 import taichi as ti
 
@@ -19,9 +20,8 @@ class Grid:
 
     @ti.func
     def bucket(self, e: ti.template(), c):
-        hx = ti.cast(c[0], ti.u32) * ti.u32(73856093)
-        hy = ti.cast(c[1], ti.u32) * ti.u32(19349663)
-        return ti.cast((hx ^ hy) & ti.u32(e.C - 1), ti.i32)
+        row = ti.cast(c[1], ti.u32) * ti.u32(19349663)      # odd: distinct rows, scattered offsets
+        return ti.cast((ti.cast(c[0], ti.u32) + row) & ti.u32(e.C - 1), ti.i32)
 
     @ti.func
     def prepare(self, e: ti.template()):
@@ -51,15 +51,20 @@ class Grid:
     def visit(self, e: ti.template(), i, fill: ti.template(), base):
         cnt = 0
         ci = e.cell[i]
-        for o in range(9):       # a loop, not 9 unrolled copies: the kernels compile faster
-            c = ci + ti.Vector([o % 3 - 1, o // 3 - 1])
-            b = self.bucket(e, c)
-            for k in range(e.cell_start[b], e.cell_start[b + 1]):
-                j = e.cell_list[k]
-                cj = e.cell[j]
-                if j > i and cj[0] == c[0] and cj[1] == c[1]:
-                    if e.near(i, j):
-                        if ti.static(fill):
-                            e.pair_j[base + cnt] = j
-                        cnt += 1
+        for dy in range(-1, 2):
+            row = ci[1] + dy
+            b0 = self.bucket(e, ti.Vector([ci[0] - 1, row]))
+            # buckets b0, b0+1, b0+2 (cells cx-1, cx, cx+1): one run, or two where the table wraps
+            for seg in range(2):
+                lo, hi = e.cell_start[b0], e.cell_start[ti.min(b0 + 3, e.C)]
+                if seg == 1:
+                    lo, hi = e.cell_start[0], e.cell_start[ti.max(b0 + 3 - e.C, 0)]
+                for k in range(lo, hi):
+                    j = e.cell_list[k]
+                    if j > i:
+                        cj = e.cell[j]
+                        if cj[1] == row and ti.abs(cj[0] - ci[0]) <= 1 and e.near(i, j):
+                            if ti.static(fill):
+                                e.pair_j[base + cnt] = j
+                            cnt += 1
         return cnt
