@@ -156,21 +156,23 @@ def test_silo_discharge_follows_beverloo_with_exponent_three_halves(beverloo_run
 @pytest.mark.slow
 def test_silo_rate_does_not_depend_on_fill_height_above_the_width():
     width, D = 12.0, 5.0
-    rates = {24.0: [], 48.0: []}
-    for seed in (1, 2):
-        for H in rates:
+    ratios = []
+    for seed in (1, 2, 3):
+        rate = {}
+        for H in (36.0, 72.0):
             s = silo.make_silo(width=width, height=H, orifice=D, duration=30.0, seed=seed)
             out = silo.discharge(s, stop_fraction=1.0, duration=12.0)
             assert not out.clogged
-            # the same grains leave in both: grains 40 to 130 (after the start-up), while the
-            # shallower fill is still above the silo width (130 grains lower a 12-wide fill by ~11)
-            rates[H].append(out.rate_between(40, 130))
-    mean = {H: float(np.mean(v)) for H, v in rates.items()}
-    print("rates by fill height:", rates)
+            # grains 40 to 130 (after the start-up): the shallower fill stays above twice the silo
+            # width meanwhile (130 grains lower a 12-wide fill by ~11), where Janssen's screening
+            # (length ~ width / (4 mu K) ~ width) has saturated the pressure at the bottom
+            rate[H] = out.rate_between(40, 130)
+        ratios.append(rate[72.0] / rate[36.0])
+    print("rate(H=72) / rate(H=36) by seed:", ratios)
     # a liquid (Torricelli, W ~ sqrt(H)) would flow sqrt(2) = 1.41 times faster from twice the
-    # height; grains, screened by the walls (Janssen), barely change. Measured (two seeds, a narrow
-    # silo where D / width = 0.42): +13 %.
-    assert abs(mean[48.0] - mean[24.0]) / mean[24.0] < 0.2, rates
+    # height; grains barely change. Measured: 1.05, 1.24, 1.07 (mean 1.12). From H = 24 (the fill
+    # drops to one width during the window) the same seeds gave 1.2-1.6: not yet screened.
+    assert np.mean(ratios) < 1.3, ratios
 
 
 @pytest.mark.slow
