@@ -5,6 +5,8 @@
 
 1. demlab against LAMMPS in the same run, same cores: 10k disks on 1 thread / 1 rank, and
    2 threads / 2 ranks; 40k disks on 2 / 2. Ratio = demlab particle-steps/s over LAMMPS'.
+   --repeat N runs each code N times, interleaved, and keeps each one's best run (on a shared
+   machine the slow runs measure the neighbours, not the code).
 2. Cost per grain on the grid broad phase from 1k to 160k grains (flat is the aim).
 3. Broad phases at small n (brute force should stay usable up to a few thousand grains).
 4. What leaving physics out saves: the same packing frictionless; and energy bookkeeping.
@@ -22,8 +24,15 @@ from demlab.bench import _child, time_lammps  # noqa: E402
 def fmt(r):
     if "error" in r:
         return "error: " + r["error"].strip().splitlines()[-1][:150]
+    rebuild = f"  rebuild {r['rebuild_s'] * 1e3:5.1f} ms" if r.get("rebuild_s") is not None else ""
     return (f"{r['particle_steps_per_s']:10.3g}  n={r['n']:6d}  {r['wall_s']/r['steps']*1e3:7.3f} ms/step  "
-            f"first step {r['first_step_s']:5.1f} s  {r['bytes_per_grain']:5.0f} B/grain  mode={r['mode']}")
+            f"first step {r['first_step_s']:5.1f} s  {r['bytes_per_grain']:5.0f} B/grain  mode={r['mode']}{rebuild}")
+
+
+def best(rows):
+    """The fastest of repeated runs (an error or a missing peer if no run succeeded)."""
+    ok = [r for r in rows if r and "particle_steps_per_s" in r]
+    return max(ok, key=lambda r: r["particle_steps_per_s"]) if ok else rows[-1]
 
 
 def demlab_row(**kw):
@@ -36,17 +45,24 @@ def main():
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--steps", type=int, default=1000)
     ap.add_argument("--sections", type=int, nargs="*", default=[1, 2, 3, 4])
+    ap.add_argument("--repeat", type=int, default=1, help="sections 1 and 4: best of N interleaved runs")
     a = ap.parse_args()
     steps = a.steps
-    print("== 1. demlab vs LAMMPS, same run, same cores (grid broad phase; energy bookkeeping off) ==")
+    print(f"== 1. demlab vs LAMMPS, same run, same cores (grid broad phase; energy bookkeeping off; "
+          f"best of {max(1, a.repeat)}) ==")
     cases = [(1, 1), (1, 2)] if a.quick else [(1, 1), (1, 2), (4, 2)]
     if 1 not in a.sections:
         cases = []
     for tiles, cores in cases:
         st = steps if tiles == 1 else max(steps // 2, 200)
-        lam = time_lammps(tiles, st, ranks=cores)
+        runs = {"lammps": [], "f64": [], "f32": []}
+        for _ in range(max(1, a.repeat)):
+            runs["lammps"].append(time_lammps(tiles, st, ranks=cores))
+            for prec in ("f64", "f32"):
+                runs[prec].append(demlab_row(tiles=tiles, steps=st, precision=prec, threads=cores))
+        lam = best(runs["lammps"])
         for prec in ("f64", "f32"):
-            d = demlab_row(tiles=tiles, steps=st, precision=prec, threads=cores)
+            d = best(runs[prec])
             ratio = (f"{d['particle_steps_per_s'] / lam['particle_steps_per_s']:.2f}x"
                      if lam and "particle_steps_per_s" in lam and "particle_steps_per_s" in d else "n/a")
             print(f"n={tiles * 10000:6d} cores={cores} {prec}: demlab {fmt(d)}")
@@ -74,11 +90,11 @@ def main():
     print("\n== 4. leaving physics out (10k, 1 thread, f64) ==")
     if 4 not in a.sections:
         return
-    fr = demlab_row(tiles=1, steps=steps, threads=1)
-    nofr = demlab_row(tiles=1, steps=steps, threads=1, friction=False)
+    rep = range(max(1, a.repeat))
+    fr, nofr, en = (best([demlab_row(tiles=1, steps=steps, threads=1, **kw) for _ in rep])
+                    for kw in ({}, dict(friction=False), dict(energy=True)))
     print(f"  with friction   {fmt(fr)}")
     print(f"  frictionless    {fmt(nofr)}")
-    en = demlab_row(tiles=1, steps=steps, threads=1, energy=True)
     print(f"  + energy books  {fmt(en)}")
     if "error" not in fr and "error" not in nofr:
         print(f"  frictionless saves {100 * (1 - fr['particle_steps_per_s'] / nofr['particle_steps_per_s']):.0f}% "

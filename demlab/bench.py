@@ -69,12 +69,28 @@ def time_demlab(tiles=1, steps=1000, broadphase="grid", precision="f64", mode="a
     wall = sim.wall_s - w0
     n_steps = sim.steps_done - s0
     summ = sim.summary()
+    rebuild_s = _time_rebuild(sim) if sim.broadphase.name == "grid" else None
     out = dict(code="demlab", n=scene.n, steps=n_steps, wall_s=wall, particle_steps_per_s=scene.n * n_steps / wall,
                broadphase=broadphase, precision=precision, mode=sim.mode, threads=runtime.threads(),
                friction=friction, setup_s=setup, first_step_s=first, bytes_per_grain=sim.eng.bytes / scene.n,
-               rebuilds=summ["neighbor_rebuilds"], ke=summ["kinetic_energy"], contacts=summ["contacts"])
+               rebuilds=summ["neighbor_rebuilds"], ke=summ["kinetic_energy"], contacts=summ["contacts"],
+               rebuild_s=rebuild_s)
     sim.close()
     return out
+
+
+def _time_rebuild(sim, k: int = 5) -> float:
+    """Seconds per neighbour-list rebuild (the in-kernel grid), from the final positions; the best
+    of k (it runs after the timed steps, so the run's figures are untouched)."""
+    import taichi as ti
+    best = float("inf")
+    for _ in range(k):
+        ti.sync()
+        t = time.perf_counter()
+        sim.eng.rebuild_now()
+        ti.sync()
+        best = min(best, time.perf_counter() - t)
+    return best
 
 
 def time_lammps(tiles=1, steps=1000, ranks=1):
