@@ -30,8 +30,8 @@ def allocate(e, fb, N, P):
         e.pdiss = ti.field(ti.f64)
         hot.append(e.pdiss)
     h_hot, h_cold = history.allocate(e, P)
-    # what a step reads and writes of a pair sits in one record (the step is memory-bound on
-    # these CPUs); what only a rebuild reads lies apart
+    # what a step reads and writes of a pair sits in one record, what only a rebuild reads lies
+    # apart: fewer bytes streamed per step
     fb.dense(ti.i, P).place(*(hot + h_hot))
     fb.dense(ti.i, P).place(*(cold + h_cold))
     e.inc = ti.field(ti.i32)

@@ -16,7 +16,7 @@ import re
 import numpy as np
 import pytest
 
-from demlab import Contact, Run, Scene, Simulation
+from demlab import Contact, Run, Scene, Simulation, Wall
 from demlab import engine as eng_mod
 from demlab.errors import StabilityError
 from test_engine_support import box, box_scene, restitution_of, zeta_of
@@ -75,6 +75,27 @@ def test_undamped_collision_is_elastic_and_lasts_half_a_period():
                                    zeta=0.0)
     assert e_meas == pytest.approx(1.0, rel=1e-3)
     assert duration == pytest.approx(math.pi / math.sqrt(2 * KN / M), rel=0.01)
+
+
+def test_a_wall_approaching_from_afar_hits_the_grain_and_throws_it_back_at_twice_its_speed():
+    """A piston (the right wall, speed U) meets a grain at rest that was far beyond the skin at
+    every earlier rebuild: walls are evaluated only for grains flagged near one at a rebuild, and
+    a wall's own travel (skin/2) must trigger the rebuild that flags the grain. Elastic contact with
+    an infinitely heavy wall: the grain leaves at -2 U (closed form in the wall's frame)."""
+    U = 1.0
+    tc = math.pi / math.sqrt(KN / M)
+    scene = box_scene([[SIDE / 2, SIDE / 2]], [R0], [[0.0, 0.0]], contact=Contact(kn=KN, restitution=1.0),
+                      side=SIDE, dt=tc / 50, neighbor_every=10 ** 9)     # only travel triggers a rebuild
+    scene.walls[3] = Wall.line((SIDE, 0.0), (-1.0, 0.0), velocity=(-U, 0.0))
+    t_hit = (SIDE / 2 - R0) / U
+    with Simulation(scene) as sim:
+        sim.run(duration=t_hit - 0.5)
+        assert sim.state()["v"][0, 0] == 0.0, "no force before the wall arrives"
+        sim.run(duration=1.0 + tc)
+        st = sim.state()
+        assert sim.summary()["neighbor_rebuilds"] > (SIDE / 2) / (0.5 * sim.skin) / 2, "the wall's travel rebuilds"
+    assert st["v"][0, 0] == pytest.approx(-2.0 * U, rel=1e-3)
+    assert st["v"][0, 1] == 0.0
 
 
 # ------------------------------------------------------------------ stability limit 2 / omega
