@@ -372,7 +372,7 @@ class Engine:
                 released += 0.5 * self.prm[Engine.KT] * self.pair_dt[q] ** 2
                 self.pair_dt[q] = 0.0      # the spring is reset when the contact opens
             if ti.static(self.cfg.rolling):
-                released += self.released_roll(self.pair_dr[q], self.r[i] * self.r[j] / (self.r[i] + self.r[j]))
+                released += self.released_roll(self.pair_dr[q], self.r[i] * self.r[j] / sum_r)
                 self.pair_dr[q] = 0.0
                 self.pmr[q] = 0.0
             if ti.static(self.cfg.energy):

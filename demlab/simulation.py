@@ -452,8 +452,7 @@ class Simulation:
         self._ensure_open()
         e, n, o = self.eng, self.n, self.order
         npairs = int(e.st[Engine.NPAIRS])
-        pj = e.pair_j.to_numpy()[:npairs]
-        pi = np.repeat(np.arange(n), np.diff(e.nb_start.to_numpy()[:n + 1]))     # each row's owner
+        pi, pj = e.pair_i.to_numpy()[:npairs], e.pair_j.to_numpy()[:npairs]
         x = e.x.to_numpy()[:n].astype(float)
         pairs = np.stack([pi, pj], 1)
         dn = _gaps(x, self.scene.r[o], pairs)
