@@ -1,6 +1,7 @@
 """Autograder for the demlab course.
 
 A lesson folder holds `exercises.py` (what the student writes) and `checks.py`, which defines
+(for the course's lessons by importing `demlab.course.checks_NN_topic`, where the checks live once)
 
     STAGES = [Stage("free fall", 2, check_free_fall, time_limit=60), ...]
     WRONG = {"sign_dashpot.py": ["restitution"], ...}   # only in solutions/, names wrong/*.py
