@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from demlab.course import disk_track
 from demlab.grading import Result, Stage, all_of, close
 
 G = 9.81
@@ -73,18 +74,12 @@ def check_coulomb(ex):
 
 
 def _disk_on_floor(ex, gravity, x0, v0, omega0, mu, restitution, dt, steps, every):
-    from demlab import Contact, ContactLaw, Run, Scene, Simulation, Wall
+    from demlab import Contact, ContactLaw, Run, Scene, Wall
     scene = Scene(x=[x0], r=[R], v=[v0], omega=[omega0],
                   contact=Contact(kn=KN, restitution=restitution, kt=2.0 / 7.0 * KN, mu=mu),
                   walls=[Wall.line((0.0, 0.0), (0.0, 1.0))], run=Run(gravity=gravity, dt=dt))
     law = ContactLaw(normal=ContactLaw.from_names().normal, tangential=ex.CoulombSpring())
-    out = []
-    with Simulation(scene, law=law) as sim:
-        for _ in range(steps // every):
-            sim.step(every)
-            s = sim.state()
-            out.append((sim.t, s["x"][0, 0], s["x"][0, 1], s["v"][0, 0], s["v"][0, 1], s["omega"][0]))
-    return np.array(out)
+    return disk_track(scene, law, steps, every)
 
 
 def check_incline(ex):

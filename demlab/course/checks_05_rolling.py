@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from demlab.course import disk_track
 from demlab.grading import Result, Stage, all_of, close
 
 G = 9.81
@@ -38,20 +39,14 @@ def check_regime(ex):
 
 
 def _disk(ex, gravity, x0, v0, omega0, mu_roll, dt, steps, every=None):
-    from demlab import Contact, ContactLaw, Run, Scene, Simulation, Wall
+    from demlab import Contact, ContactLaw, Run, Scene, Wall
     scene = Scene(x=[x0], r=[R], v=[v0], omega=[omega0],
                   contact=Contact(kn=KN, restitution=0.5, kt=2.0 / 7.0 * KN, mu=0.5, mu_roll=mu_roll),
                   walls=[Wall.line((0.0, 0.0), (0.0, 1.0))], run=Run(gravity=gravity, dt=dt))
     base = ContactLaw.from_names("hooke", "linear_history")
     law = ContactLaw(normal=base.normal, tangential=base.tangential, rolling=ex.RollingSpring())
     every = every or steps
-    out = []
-    with Simulation(scene, law=law) as sim:
-        for _ in range(steps // every):
-            sim.step(every)
-            s = sim.state()
-            out.append((sim.t, s["x"][0, 0], s["x"][0, 1], s["v"][0, 0], s["v"][0, 1], s["omega"][0]))
-    return np.array(out)
+    return disk_track(scene, law, steps, every)
 
 
 def check_incline(ex):
