@@ -240,7 +240,9 @@ class Simulation:
             check_every: int | None = None, progress: bool = False) -> None:
         """Advance by `steps` (or `duration`, or the scene's run length). `callback(sim)` is called
         every `every` steps (default: the scene's output_every); the energy balance is checked every
-        `check_every` steps (default: the same) and a growing total energy stops the run."""
+        `check_every` steps (default: the same) and a growing total energy stops the run. Ctrl-C (or a
+        Jupyter kernel interrupt) stops at the end of the current chunk with progress.RunInterrupted
+        (a KeyboardInterrupt): the state is that of a whole step, and run() goes on from it."""
         if steps is None and duration is None:
             steps, duration = self.scene.run.steps, self.scene.run.duration
         if steps is None:
@@ -249,10 +251,13 @@ class Simulation:
             steps = int(round(duration / self.dt))
         every = every or self.scene.run.output_every
         check_every = check_every or every
-        from .progress import Progress
+        from .progress import Progress, RunInterrupted, StopOnInterrupt
         target = self.steps_done + int(steps)
-        with Progress(int(steps), "demlab run", enabled=progress) as bar:
+        # Ctrl-C waits for the end of the chunk: the state stays whole (RunInterrupted says so)
+        with Progress(int(steps), "demlab run", enabled=progress) as bar, StopOnInterrupt() as stop:
             while self.steps_done < target:
+                if stop.requested:
+                    raise RunInterrupted(self.steps_done, self.t)
                 k = min(target - self.steps_done, every - self.steps_done % every,
                         check_every - self.steps_done % check_every)
                 before = self.steps_done
