@@ -1,4 +1,4 @@
-"""Engine speed on the benchmark scene (../shared/bench), printed as tables.
+"""Engine speed on the benchmark scene (demlab/data/settled_10k.csv, see demlab.bench), printed as tables.
 
     python benchmarks/bench_engine.py            # the full set (about 10 minutes on 2 cores)
     python benchmarks/bench_engine.py --quick    # 10k only

@@ -4,7 +4,7 @@
 
     python benchmarks/bench_lammps_compare.py [--width 40] [--steps 1000] [--cores 1 2] [--pair hooke granular]
 
-The scene: a slice of the settled benchmark packing (shared/bench/settled_10k.csv, grains with
+The scene: a slice of the settled benchmark packing (demlab/data/settled_10k.csv, grains with
 x + r <= width, walls at x = 0, width and y = 0), its law (kn 1e5, gamma_n 200/time and gamma_t
 100/time on the reduced mass, kt 2/7 kn, mu 0.5), gravity 10, dt 2e-4, skin 0.3. Kept to a few
 seconds per run: this is not the lead benchmark (demlab bench), which times the 10k..160k scenes.

@@ -1,11 +1,21 @@
-"""The benchmark scene (../shared/bench/settled_10k.csv, tiled K times) as a demlab Scene, and
-`demlab bench`: particle-steps per second against LAMMPS measured in the same run."""
+"""The benchmark scene as a demlab Scene, and `demlab bench`: particle-steps per second against
+LAMMPS measured in the same run.
+
+The scene ships with the package (`demlab/data/settled_10k.csv`, columns x, y, r): 10,000
+polydisperse disks (diameters 0.8 to 1.2) settled under gravity in a box 125 wide, walls at x = 0,
+x = 125 and y = 0, no lid. Tiling it K times side by side (x shifted by 125 per copy) gives 40k
+(K = 4) or 160k (K = 16) disks. Its physics, in reduced units: areal density 1 (m = pi r^2,
+I = m r^2 / 2); linear spring k_n = 1e5 with a dashpot gamma_n = 200 m*; tangential spring
+k_t = 2/7 k_n, gamma_t = 100 m*, Coulomb mu = 0.5; walls with the same law; gravity 10 downward;
+dt = 2e-4; at rest; neighbour skin 0.3.
+
+The peer is the same scene written by LAMMPS' `gran/hooke/history` (`LAMMPS_DECK`) and run by `lmp`, timed from LAMMPS' "Loop time" line.
+"""
 from __future__ import annotations
 
 import argparse
 import json
 import os
-import shutil
 import subprocess
 import sys
 import time
@@ -15,25 +25,19 @@ import numpy as np
 W_TILE = 125.0
 
 
-def find_bench_dir() -> str:
-    """../shared/bench beside the project root (or DEMLAB_BENCH_DIR)."""
-    env = os.environ.get("DEMLAB_BENCH_DIR")
-    if env:
-        return env
-    here = os.path.dirname(os.path.abspath(__file__))
-    for up in (os.path.join(here, "..", "..", "shared", "bench"), os.path.join(os.getcwd(), "..", "shared", "bench")):
-        if os.path.exists(os.path.join(up, "settled_10k.csv")):
-            return os.path.abspath(up)
-    raise FileNotFoundError("settled_10k.csv not found: set DEMLAB_BENCH_DIR to the folder of the benchmark scene")
+def bench_csv() -> str:
+    """Path of the packaged benchmark packing (x, y, r per row)."""
+    return os.path.join(os.path.dirname(os.path.abspath(__file__)), "data", "settled_10k.csv")
 
 
 def settled_scene(tiles: int = 1, steps: int = 1000, broadphase: str = "grid", precision: str = "f64",
                   friction: bool = True, n_limit: int | None = None):
-    """The settled packing with the benchmark's physics (see shared/bench/README.md)."""
+    """The settled packing with the benchmark's physics (module docstring), tiled `tiles` times;
+    `n_limit` keeps a slice of about that many grains (the whole depth, closed by a wall)."""
     from .scene import Contact, Run, Scene
     from .walls import Wall
     from .scene import read_csv
-    rows = read_csv(os.path.join(find_bench_dir(), "settled_10k.csv"))
+    rows = read_csv(bench_csv())
     width = W_TILE
     if n_limit:
         # a slice of the whole depth, x + r <= width, closed by a wall at x = width: the same
@@ -93,19 +97,57 @@ def _time_rebuild(sim, k: int = 5) -> float:
     return best
 
 
+# The peer's deck, LAMMPS at its fastest on this law: gran/hooke/history (k_t = 2/7 k_n and
+# gamma_t = gamma_n / 2 by its NULL defaults, damping on the reduced mass as demlab's gamma_n_mass)
+# in a fixed box. demlab's export writes the same law but a shrink-wrapped box ("m"), which costs
+# LAMMPS about 15 % here: a benchmark peer must not be slowed by how we write it.
+LAMMPS_DECK = """\
+dimension 2
+units lj
+atom_style sphere
+boundary f f p
+comm_modify vel yes
+read_data settled.data
+set type 1 density/disc 1.0
+pair_style gran/hooke/history 1.0e5 NULL 200.0 NULL 0.5 1
+pair_coeff * *
+fix integrate all nve/sphere disc
+fix plane all enforce2d
+fix gravity all gravity 10.0 vector 0 -1 0
+fix wall_x all wall/gran hooke/history 1.0e5 NULL 200.0 NULL 0.5 1 xplane 0.0 {width}
+fix wall_y all wall/gran hooke/history 1.0e5 NULL 200.0 NULL 0.5 1 yplane 0.0 NULL
+neighbor 0.3 bin
+neigh_modify delay 0 every 1 check yes
+timestep 2.0e-4
+thermo_style custom step ke
+thermo {steps}
+run {steps}
+"""
+
+
 def time_lammps(tiles=1, steps=1000, ranks=1):
-    """The peer: shared/bench/peer_lammps.py, or None when LAMMPS is not installed."""
-    if shutil.which("lmp") is None:
+    """The same scene in LAMMPS (`lmp`, Debian's `lammps`) on `ranks` MPI ranks, or None when it is
+    not installed. Returns particles, steps, the run loop's wall time and particle-steps per second."""
+    import tempfile
+    from .errors import SceneError
+    from .export.lammps import lammps_available, run_lammps
+    if lammps_available() is None:
         return None
-    script = os.path.join(find_bench_dir(), "peer_lammps.py")
-    out = subprocess.run([sys.executable, script, "--tiles", str(tiles), "--steps", str(steps), "--ranks", str(ranks)],
-                         capture_output=True, text=True)
-    line = out.stdout.strip().splitlines()[-1] if out.stdout.strip() else ""
-    fields = dict(kv.split("=", 1) for kv in line.split()[1:] if "=" in kv)
-    if "particle_steps_per_s" not in fields:
-        return dict(code="lammps", error=(out.stderr or out.stdout)[-500:])
-    return dict(code="lammps", ranks=ranks, n=int(fields["particles"]), steps=int(fields["steps"]),
-                wall_s=float(fields["loop_s"]), particle_steps_per_s=float(fields["particle_steps_per_s"]))
+    scene = settled_scene(tiles=tiles, steps=steps)
+    with tempfile.TemporaryDirectory(prefix="demlab-bench-") as tmp:
+        with open(os.path.join(tmp, "settled.data"), "w") as f:
+            f.write(f"demlab benchmark scene, {tiles} tile(s)\n\n{scene.n} atoms\n1 atom types\n\n"
+                    f"0 {W_TILE * tiles} xlo xhi\n0 200 ylo yhi\n-0.5 0.5 zlo zhi\n\nAtoms # sphere\n\n")
+            for k, ((x, y), r) in enumerate(zip(scene.x, scene.r), start=1):
+                f.write(f"{k} 1 {2 * r:.9f} 1.0 {x:.9f} {y:.9f} 0.0\n")
+        with open(os.path.join(tmp, "in.lammps"), "w") as f:
+            f.write(LAMMPS_DECK.format(width=W_TILE * tiles, steps=steps))
+        try:
+            info = run_lammps(tmp, ranks=ranks)
+        except SceneError as err:
+            return dict(code="lammps", error=str(err)[-500:])
+    return dict(code="lammps", ranks=ranks, n=info["atoms"], steps=info["steps"], wall_s=info["loop_s"],
+                particle_steps_per_s=info["particle_steps_per_s"])
 
 
 def _child(args):

@@ -81,7 +81,7 @@ def test_mass_proportional_damping_maps_to_mass_velocity(tmp_path):
 
 
 def test_hooke_style_is_the_peer_benchmark_law(tmp_path):
-    """shared/bench/lammps_settled.in: gran/hooke/history 1.0e5 NULL 200.0 NULL 0.5 1, where LAMMPS
+    """The benchmark peer (demlab.bench.LAMMPS_DECK): gran/hooke/history 1.0e5 NULL 200.0 NULL 0.5 1, where LAMMPS
     documents kt = NULL as 2/7 kn and gamma_t = NULL as gamma_n / 2; the export writes every number."""
     text, _ = deck(tmp_path, box_scene(Contact(**BENCH_LAW)), pair="hooke")
     (ps,) = lines_starting(text, "pair_style")
