@@ -211,17 +211,30 @@ def test_a_clog_is_an_arch_of_loaded_grains_over_the_orifice():
 # --------------------------------------------------------------------------------------------
 # Heap: angle of repose
 
+# A heap is chaotic: one run's angle depends on the seed and on the processor's floating-point code
+# (seed 1 gave 9.3, 19.2, 25.3 degrees here and 10.7, 17.0, 19.0 on another machine of the same
+# kind). Measured over seeds 1-6 on the development machine (mean, standard deviation of one run):
+# mu 0.1: 8.2, 1.0; mu 0.5: 18.2, 2.2; mu 0.5 + rolling 0.3: 23.9, 2.0. The test averages six seeds
+# (standard error of a mean about 0.4 / 0.9 / 0.8) and asks for differences of 5 and 1.5 degrees,
+# 4 and 3.5 standard errors below the measured ones (10.0 and 5.7).
+REPOSE_SEEDS = (1, 2, 3, 4, 5, 6)
+
+
 @pytest.mark.slow
 def test_angle_of_repose_rises_with_friction_and_rolling_resistance():
     angles = {}
     for key, (mu, mu_roll) in {"mu0.1": (0.1, 0.0), "mu0.5": (0.5, 0.0), "mu0.5+roll": (0.5, 0.3)}.items():
-        s = heap.make_heap(mu=mu, mu_roll=mu_roll)
-        st = heap.settle(s, max_time=30.0)
-        left_in_hopper = int(np.sum(~s.fixed & (st["x"][:, 1] > min(w.a[1] for w in s.walls))))
-        assert left_in_hopper < 0.25 * np.sum(~s.fixed), f"{key}: the hopper clogged"
-        angles[key] = heap.repose_angle(st["x"], s.r, heap.on_base(s, st["x"]))["mean"]
-    print("repose angles (degrees):", angles)
-    assert angles["mu0.1"] + 3.0 < angles["mu0.5"] < angles["mu0.5+roll"] - 3.0, angles
+        runs = []
+        for seed in REPOSE_SEEDS:
+            s = heap.make_heap(mu=mu, mu_roll=mu_roll, seed=seed)
+            st = heap.settle(s, max_time=30.0)
+            left_in_hopper = int(np.sum(~s.fixed & (st["x"][:, 1] > min(w.a[1] for w in s.walls))))
+            assert left_in_hopper < 0.25 * np.sum(~s.fixed), f"{key}, seed {seed}: the hopper clogged"
+            runs.append(heap.repose_angle(st["x"], s.r, heap.on_base(s, st["x"]))["mean"])
+        angles[key] = float(np.mean(runs))
+        print(f"repose angles (degrees), {key}: runs {np.round(runs, 1).tolist()}, mean {angles[key]:.1f}")
+    assert angles["mu0.1"] + 5.0 < angles["mu0.5"], angles
+    assert angles["mu0.5"] + 1.5 < angles["mu0.5+roll"], angles
     # published 2D DEM ranges: frictional disks ~15-25, with rolling resistance ~25-40
     assert 10.0 < angles["mu0.5"] < 30.0 and 20.0 < angles["mu0.5+roll"] < 45.0, angles
 
