@@ -185,6 +185,32 @@ def test_voronoi_cells_follow_requested_sizes():
     assert dense.fraction > 0.7  # inscribed disks of relaxed (near-hexagonal) cells
 
 
+@pytest.mark.parametrize("fraction", [0.6, 0.75])
+def test_voronoi_requested_sizes_stay_in_the_asked_range(fraction):
+    """Asked 0.4-0.6, a grain of 0.33 came out (cells too small for their grain were shrunk).
+
+    The radii must be a sample of the asked law: inside [0.4, 0.6] and passing a
+    Kolmogorov-Smirnov test against the uniform cdf (scipy's, not the packer's), with no
+    overlap and every grain inside the box (cKDTree and the box's own edges).
+    """
+    for seed in (1, 2, 3):
+        p = pack("voronoi", fraction=fraction, radius=[0.4, 0.6], box=[0.0, 0.0, 24.0, 24.0], seed=seed)
+        assert p.r.min() >= 0.4 and p.r.max() <= 0.6
+        assert stats.kstest(p.r, stats.uniform(loc=0.4, scale=0.2).cdf).pvalue > 1e-3
+        assert max_overlap(p.x, p.r) <= OVERLAP_TOL
+        assert outside_depth(p) <= OVERLAP_TOL
+        assert p.fraction == pytest.approx(fraction, abs=0.03)
+
+
+def test_voronoi_refuses_grains_that_cannot_keep_their_size():
+    # four grains of diameter 3.8-3.98 in a 4 x 15 column: stacked they need about 15.2
+    with pytest.raises(SceneError, match=r"packing\.n: .*requested sizes.*fix: .*inscribed"):
+        pack("voronoi", n=4, radius=[1.9, 1.99], box=[0.0, 0.0, 4.0, 15.0], seed=2)
+    # the same request with the cells' own sizes works
+    p = pack("voronoi", n=4, radius=[1.9, 1.99], box=[0.0, 0.0, 4.0, 15.0], seed=2, size="inscribed")
+    assert max_overlap(p.x, p.r) <= OVERLAP_TOL
+
+
 @pytest.mark.parametrize("method", METHODS)
 def test_same_seed_same_packing(method):
     case = CASES[method]

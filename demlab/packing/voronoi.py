@@ -1,7 +1,7 @@
 """Constrained Voronoi partition (partition de Voronoi contrainte): one grain per cell.
 
-The container is divided into cells, one per seed point; each cell then receives one grain,
-the largest disk inscribed in it (or the requested grain when it fits). To control the grain
+The container is divided into cells, one per seed point; each cell then receives one grain:
+a grain of the requested size distribution (the default) or the largest disk inscribed in it. To control the grain
 sizes, the partition is a *power diagram* (a Voronoi diagram with weights w_i): cell i holds
 the points x with |x - p_i|^2 - w_i <= |x - p_j|^2 - w_j for all j. The seeds are relaxed:
 
@@ -15,14 +15,17 @@ convex hull of the lifted points (x, y, x^2 + y^2 - w). Each cell is the contain
 clipped by the half-planes of its triangulation neighbours, so it is clipped to the container
 exactly (no mirror seeds needed) and works for any convex container. The inscribed disk of a
 convex cell is its Chebyshev disk (see container.chebyshev_disks). Cells do not overlap, so
-neither do the grains.
+neither do inscribed grains. Requested grains keep their sampled radii: the few that are larger
+than their cell are given room by a short overlap-energy minimisation (see fit_requested), and
+the packer refuses, rather than shrink a grain out of the asked distribution, when that fails.
 """
 from __future__ import annotations
 
 import math
 
 import numpy as np
-from scipy.spatial import ConvexHull, QhullError
+from scipy.optimize import minimize
+from scipy.spatial import ConvexHull, QhullError, cKDTree
 
 from ..errors import SceneError
 from .container import chebyshev_disks
@@ -31,14 +34,18 @@ from .core import Request
 REACH = 0.80     # the inscribed disks of relaxed cells fill ~0.75-0.8 of the container
 DEFAULT_FILL = 0.65  # fraction used to choose n when neither n nor fraction is given
 SIZES = ("requested", "inscribed")
+FIT_ROUNDS = 8   # overlap-energy minimisations for grains larger than their cells
+FIT_TOL = 1e-7   # overlap left, in largest diameters (the packing tests allow 1e-6)
+FIT_PAD = 1e-5   # radii are padded by this fraction while minimising, so true contacts keep a gap
 
 
 def pack_voronoi(req: Request, iterations: int = 20, size: str = "requested", step: float = 0.5):
     """One grain in each cell of a relaxed power diagram of the container.
 
-    iterations: relaxation steps; size: "requested" keeps each sampled radius when it fits its
-    cell (and shrinks it to the inscribed radius when not), "inscribed" gives every grain the
-    cell's inscribed radius (denser, sizes set by the cells); step: capacity step (0..1).
+    iterations: relaxation steps; size: "requested" keeps every sampled radius (the radii
+    follow the asked distribution exactly; a SceneError when they cannot all be placed),
+    "inscribed" gives every grain the cell's inscribed radius (denser, sizes set by the cells);
+    step: capacity step (0..1).
     """
     if size not in SIZES:
         raise SceneError(f"packing.size: {size!r} is not one of {SIZES}; fix: size = \"requested\" or \"inscribed\"")
@@ -67,19 +74,79 @@ def pack_voronoi(req: Request, iterations: int = 20, size: str = "requested", st
             break
         w[hidden] += target[hidden] / math.sqrt(3.0)
         polys, counts = power_cells(p, w, cont)
-    centres, rho = chebyshev_disks(polys, counts)
     empty = counts < 3
     if np.any(empty):
         raise SceneError(
             f"packing.n: {int(empty.sum())} Voronoi cells came out empty (first: grain {int(np.argmax(empty))}); "
             f"fix: raise iterations, or use fewer grains")
-    r = rho if size == "inscribed" else np.minimum(r_req, rho)
-    shrunk = int(np.sum(r < r_req * (1 - 1e-12))) if size == "requested" else None
+    centres, rho = chebyshev_disks(polys, counts)
+    if size == "inscribed":
+        r, fit_rounds = rho, 0
+    else:
+        centres, r, fit_rounds = fit_requested(centres, rho, r_req, cont)
     area, _ = polygon_area_centroid(polys, counts)
-    info = {"iterations": iterations, "size": size, "grains_shrunk": shrunk,
+    info = {"iterations": iterations, "size": size, "fit_rounds": fit_rounds,
             "cell_area_error": float(np.sqrt(np.mean((area - target) ** 2)) / np.mean(target)),
             "inscribed_fraction": float(math.pi * np.sum(rho ** 2) / cont.area)}
     return centres, r, info
+
+
+def fit_requested(centres, rho, r_req, container, rounds: int = FIT_ROUNDS):
+    """Every sampled radius at its full size, without overlaps, or a SceneError.
+
+    centres (n, 2), rho (n,): the cells' inscribed disks; r_req (n,): the sampled radii. The
+    radii go to the cells by rank (the largest grain to the largest inscribed disk; the
+    sample, hence the asked distribution, is kept exactly). A grain larger than its cell
+    overlaps its neighbours a little; those overlaps are removed by minimising the overlap
+    energy 1/2 sum(overlap^2) + 1/2 sum(depth outside an edge^2) over the centres (L-BFGS),
+    with radii padded by FIT_PAD so that the minimum leaves true gaps. Shrinking the grains
+    instead would change the distribution the scene asked for.
+    Returns the centres (n, 2), the radii (n,) and the minimisations used (0: all fitted).
+    """
+    r = np.empty_like(r_req)
+    r[np.argsort(rho, kind="stable")] = np.sort(r_req)
+    x = centres.copy()
+    if np.all(rho >= r):
+        return x, r, 0
+    tol = FIT_TOL * 2.0 * float(r.max())
+    padded = r * (1.0 + FIT_PAD)
+    for k in range(1, rounds + 1):
+        i, j = cKDTree(x).query_pairs(2.5 * float(r.max()), output_type="ndarray").T
+        result = minimize(_overlap_energy, x.ravel(), args=(i, j, padded, container), jac=True,
+                          method="L-BFGS-B", options={"maxiter": 2000, "gtol": 1e-14, "ftol": 1e-30})
+        x = result.x.reshape(-1, 2)
+        overlap, depth = _worst_overlap(x, r, container)
+        if overlap <= tol and depth <= tol:
+            return x, r, k
+    raise SceneError(
+        f"packing.n: voronoi could not give all {len(r)} grains their requested sizes without overlaps (largest "
+        f"overlap left {max(overlap, depth) / (2 * r.max()):.2g} diameters); shrinking them would change the size "
+        f"distribution asked for; fix: ask for fewer grains (n or fraction), or size = \"inscribed\" (grains "
+        f"take the cells' sizes), or another method")
+
+
+def _overlap_energy(flat, i, j, r, container):
+    """1/2 sum of squared overlaps of pairs (i, j) and of squared depths past the edges, and its gradient."""
+    x = flat.reshape(-1, 2)
+    d = x[j] - x[i]
+    dist = np.hypot(d[:, 0], d[:, 1])
+    overlap = np.maximum(r[i] + r[j] - dist, 0.0)
+    push = (overlap / np.maximum(dist, 1e-300))[:, None] * d
+    grad = np.zeros_like(x)
+    np.add.at(grad, i, push)
+    np.add.at(grad, j, -push)
+    depth = np.minimum(container.edge_distances(x) - r[:, None], 0.0)
+    grad += depth @ container.normals
+    return 0.5 * (np.sum(overlap ** 2) + np.sum(depth ** 2)), grad.ravel()
+
+
+def _worst_overlap(x, r, container):
+    """Largest pair overlap and largest depth past an edge (0 when none), in length units."""
+    pairs = cKDTree(x).query_pairs(2.0 * float(r.max()), output_type="ndarray")
+    d = x[pairs[:, 1]] - x[pairs[:, 0]]
+    overlap = r[pairs[:, 0]] + r[pairs[:, 1]] - np.hypot(d[:, 0], d[:, 1])
+    depth = r[:, None] - container.edge_distances(x)
+    return max(0.0, float(overlap.max(initial=0.0))), max(0.0, float(depth.max()))
 
 
 def power_cells(p: np.ndarray, w: np.ndarray, container, kmax: int = 48):
