@@ -1,14 +1,17 @@
-"""`demlab run scene.toml --out DIR [--png] [--gif]`: the scene-file contract (see README).
+"""`demlab run scene.toml --out DIR [--png] [--gif] [--vtk] [--dump]`: the scene-file contract (see README).
 
 Writes DIR/final.npz (t, x, v, omega, r, m; one row per grain in input order), DIR/trajectory.npz
 (the same with a leading frame axis, every output_every steps) and DIR/summary.json; with --png and
---gif the last frame and an animation. `steps = 0` writes the initial state (a packer's result) as
-final.npz and stops.
+--gif the last frame and an animation; with --vtk a ParaView series of the same frames in DIR/vtk/
+(grains.pvd, contacts.pvd, walls.pvd); with --dump a LAMMPS-style dump DIR/trajectory.dump (OVITO).
+`steps = 0` writes the initial state (a packer's result) as final.npz and stops. Ctrl-C stops at the
+next chunk and writes what was run so far (summary.json says "interrupted": true); exit status 130.
 """
 from __future__ import annotations
 
 import argparse
 import os
+import sys
 import time
 
 import numpy as np
@@ -18,14 +21,19 @@ from .scene import Scene
 
 
 def run_scene(scene: Scene, out: str, png: bool = False, gif: bool = False, checkpoint_every: int | None = None,
-              resume: str | None = None, progress: bool = True) -> dict:
-    """Run a scene and write the contract's files into `out`; returns the summary."""
+              resume: str | None = None, progress: bool = True, vtk: bool = False, dump: bool = False) -> dict:
+    """Run a scene and write the contract's files into `out`; returns the summary. Interrupted
+    (Ctrl-C: progress.RunInterrupted), it writes the frames so far and the state reached, then
+    re-raises."""
     from .simulation import Simulation
+    from .progress import RunInterrupted
     os.makedirs(out, exist_ok=True)
     t0 = time.perf_counter()
     if scene.run.steps == 0:
         return _write_initial(scene, out, png)
+    writers = _frame_writers(out, vtk, dump)        # before the engine: a missing extra costs no compile
     sim = Simulation.from_checkpoint(resume) if resume else Simulation(scene)
+    interrupted = None
     try:
         frames = {k: [] for k in ("t", "x", "v", "omega")}
 
@@ -33,6 +41,8 @@ def run_scene(scene: Scene, out: str, png: bool = False, gif: bool = False, chec
             st = s.state()
             for k in frames:
                 frames[k].append(st[k])
+            for w in writers:
+                w.add(s)
             if checkpoint_every and s.steps_done % checkpoint_every == 0:
                 s.save_checkpoint(os.path.join(out, "checkpoint.npz"))
 
@@ -41,7 +51,10 @@ def run_scene(scene: Scene, out: str, png: bool = False, gif: bool = False, chec
         every = scene.run.output_every
         if checkpoint_every:
             every = int(np.gcd(every, checkpoint_every))
-        sim.run(steps=total - sim.steps_done, callback=keep, every=every, progress=progress)
+        try:
+            sim.run(steps=total - sim.steps_done, callback=keep, every=every, progress=progress)
+        except RunInterrupted as exc:
+            interrupted = exc
         if sim.steps_done % every:
             keep(sim)
         final = sim.state()
@@ -51,6 +64,7 @@ def run_scene(scene: Scene, out: str, png: bool = False, gif: bool = False, chec
         summary = sim.summary()
         summary["total_wall_s"] = time.perf_counter() - t0
         summary["scene"] = scene.name
+        summary["interrupted"] = interrupted is not None
         atomic_write_json(os.path.join(out, "summary.json"), summary)
         if png or gif:
             from . import render
@@ -61,9 +75,25 @@ def run_scene(scene: Scene, out: str, png: bool = False, gif: bool = False, chec
             if gif:
                 render.render_trajectory_gif(os.path.join(out, "trajectory.gif"), traj["x"], final["r"], v=traj["v"],
                                              omega=traj["omega"], t=traj["t"], walls=walls, progress=progress)
+        if interrupted is not None:
+            raise interrupted
         return summary
     finally:
+        for w in writers:
+            w.close()
         sim.close()
+
+
+def _frame_writers(out: str, vtk: bool, dump: bool) -> list:
+    """The optional per-frame outputs: a ParaView series in out/vtk, a dump out/trajectory.dump."""
+    writers = []
+    if vtk:
+        from .output.vtk import VTKSeries
+        writers.append(VTKSeries(os.path.join(out, "vtk")))
+    if dump:
+        from .output.dump import DumpWriter
+        writers.append(DumpWriter(os.path.join(out, "trajectory.dump")))
+    return writers
 
 
 def _write_initial(scene: Scene, out: str, png: bool) -> dict:
@@ -88,11 +118,18 @@ def main(argv=None) -> int:
     ap.add_argument("--gif", action="store_true", help="draw an animation of the frames kept")
     ap.add_argument("--checkpoint-every", type=int, help="write DIR/checkpoint.npz every K steps (atomically)")
     ap.add_argument("--resume", help="resume from a checkpoint written by --checkpoint-every")
+    ap.add_argument("--vtk", action="store_true", help="a ParaView time series of the frames in DIR/vtk/ (needs meshio)")
+    ap.add_argument("--dump", action="store_true", help="a LAMMPS-style dump of the frames, DIR/trajectory.dump (OVITO)")
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
     a = ap.parse_args(argv)
     scene = Scene.from_toml(a.scene)
-    s = run_scene(scene, a.out, png=a.png, gif=a.gif, checkpoint_every=a.checkpoint_every, resume=a.resume,
-                  progress=not a.quiet)
+    from .progress import RunInterrupted
+    try:
+        s = run_scene(scene, a.out, png=a.png, gif=a.gif, checkpoint_every=a.checkpoint_every, resume=a.resume,
+                      progress=not a.quiet, vtk=a.vtk, dump=a.dump)
+    except RunInterrupted as exc:
+        print(f"demlab run: {exc}; files in {a.out}/ hold the frames so far and that state", file=sys.stderr)
+        return 130
     if s.get("steps"):
         print(f"{s['n']} grains, {s['steps']} steps of dt={s['dt']:.3g} (critical {s['dt_crit']:.3g}) in "
               f"{s['wall_s']:.2f} s: {s['particle_steps_per_s']:.3g} particle-steps/s; physics {s['physics']}; "
