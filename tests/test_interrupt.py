@@ -2,8 +2,6 @@
 output updated in place (no carriage-return lines in the saved notebook)."""
 import os
 import signal
-import subprocess
-import sys
 import textwrap
 
 import numpy as np
@@ -11,6 +9,8 @@ import pytest
 
 from demlab import Contact, Run, Scene, Simulation, Wall
 from demlab.progress import RunInterrupted, StopOnInterrupt
+
+from _signals import interrupt_when_ready
 
 
 def _box(steps):
@@ -83,20 +83,12 @@ CHILD = textwrap.dedent('''
 
 @pytest.mark.skipif(os.name != "posix", reason="SIGINT to a subprocess needs a POSIX system")
 def test_sigint_to_a_running_process_stops_at_the_next_chunk(tmp_path):
-    env = dict(os.environ, PYTHONPATH=os.getcwd() + os.pathsep + os.environ.get("PYTHONPATH", ""))
-    proc = subprocess.Popen([sys.executable, "-c", CHILD], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, env=env)
-    try:
+    def ready(proc):          # "ready" after the first frame (Taichi's banner comes first)
         line = proc.stdout.readline()
-        while line and line.strip() != "ready":     # Taichi's banner comes first
-            line = proc.stdout.readline()
-        assert line.strip() == "ready", proc.stderr.read() if proc.poll() is not None else ""
-        proc.send_signal(signal.SIGINT)
-        out, err = proc.communicate(timeout=240)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-    assert proc.returncode == 0, (out, err)
+        return line.strip() == "ready"
+
+    returncode, out, err = interrupt_when_ready(["-c", CHILD], ready)
+    assert returncode == 0, (out, err)
     words = out.split()
     assert words[0] == "stopped", out
     k = int(words[1])

@@ -5,9 +5,7 @@ demlab's LAMMPS reader and by `lmp` itself (`read_dump`)."""
 import base64
 import os
 import shutil
-import signal
 import subprocess
-import sys
 import xml.etree.ElementTree as ET
 import zlib
 
@@ -18,6 +16,8 @@ from demlab import Contact, Run, Scene, Wall
 from demlab.errors import SceneError
 from demlab.export.lammps import read_lammps_dump
 from demlab.runner import main as run_main
+
+from _signals import interrupt_when_ready
 
 pytest.importorskip("meshio", reason="the VTK writer needs meshio (pip install -e '.[test]')")
 
@@ -259,22 +259,12 @@ def test_ctrl_c_on_demlab_run_writes_the_frames_so_far(tmp_path):
     scene = pile(duration=2000.0, output_every=200)
     (tmp_path / "long.toml").write_text(scene.to_toml_string())
     out = tmp_path / "out"
-    env = dict(os.environ, PYTHONPATH=os.getcwd() + os.pathsep + os.environ.get("PYTHONPATH", ""))
-    proc = subprocess.Popen([sys.executable, "-c", "import sys; from demlab.cli import main; sys.exit(main())", "run", str(tmp_path / "long.toml"), "--out", str(out),
-                             "--dump", "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
-    try:
-        import time
-        deadline = time.monotonic() + 180
-        dump = out / "trajectory.dump"
-        while time.monotonic() < deadline and (not dump.exists() or dump.read_text().count("ITEM: TIMESTEP") < 3):
-            assert proc.poll() is None, proc.communicate()
-            time.sleep(0.2)
-        proc.send_signal(signal.SIGINT)
-        stdout, stderr = proc.communicate(timeout=120)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-    assert proc.returncode == 130, (stdout, stderr)
+    dump = out / "trajectory.dump"
+    cli = ["-c", "import sys; from demlab.cli import main; sys.exit(main())"]
+    returncode, stdout, stderr = interrupt_when_ready(
+        cli + ["run", str(tmp_path / "long.toml"), "--out", str(out), "--dump", "--quiet"],
+        lambda proc: dump.exists() and dump.read_text().count("ITEM: TIMESTEP") >= 3)
+    assert returncode == 130, (stdout, stderr)
     assert "interrupted at step" in stderr
     import json
     summary = json.loads((out / "summary.json").read_text())
