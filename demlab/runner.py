@@ -32,31 +32,42 @@ def run_scene(scene: Scene, out: str, png: bool = False, gif: bool = False, chec
     if scene.run.steps == 0:
         return _write_initial(scene, out, png)
     writers = _frame_writers(out, vtk, dump)        # before the engine: a missing extra costs no compile
-    sim = Simulation.from_checkpoint(resume) if resume else Simulation(scene)
+    if resume:
+        from . import checkpoint
+        _, _, kept = checkpoint.read(resume, scene)
+        sim = Simulation.from_checkpoint(resume, scene)
+    else:
+        kept, sim = {}, Simulation(scene)
     interrupted = None
     try:
-        frames = {k: [] for k in ("t", "x", "v", "omega")}
+        # frames every output_every steps and the last one, whatever the checkpoint spacing
+        frames = {k: list(kept.get(k, [])) for k in ("t", "x", "v", "omega")}
+        every = scene.run.output_every
 
-        def keep(s):
+        def add_frame(s):
             st = s.state()
             for k in frames:
                 frames[k].append(st[k])
             for w in writers:
                 w.add(s)
-            if checkpoint_every and s.steps_done % checkpoint_every == 0:
-                s.save_checkpoint(os.path.join(out, "checkpoint.npz"))
 
-        keep(sim)
+        def keep(s):
+            if s.steps_done % every == 0:
+                add_frame(s)
+            if checkpoint_every and s.steps_done % checkpoint_every == 0:
+                s.save_checkpoint(os.path.join(out, "checkpoint.npz"), frames={k: np.asarray(v) for k, v in frames.items()})
+
         total = scene.run.steps if scene.run.steps is not None else int(round(scene.run.duration / sim.dt))
-        every = scene.run.output_every
-        if checkpoint_every:
-            every = int(np.gcd(every, checkpoint_every))
+        if not resume:
+            add_frame(sim)
+        calls = int(np.gcd(every, checkpoint_every)) if checkpoint_every else every
         try:
-            sim.run(steps=total - sim.steps_done, callback=keep, every=every, progress=progress)
+            sim.run(steps=max(total - sim.steps_done, 0), callback=keep, every=calls, check_every=every,
+                    progress=progress)
         except RunInterrupted as exc:
             interrupted = exc
         if sim.steps_done % every:
-            keep(sim)
+            add_frame(sim)
         final = sim.state()
         atomic_savez(os.path.join(out, "final.npz"), **final)
         traj = {k: np.asarray(v) for k, v in frames.items()}

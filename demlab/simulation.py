@@ -16,7 +16,6 @@ the critical estimate.
 """
 from __future__ import annotations
 
-import json
 import math
 import time
 
@@ -28,7 +27,6 @@ from . import integrators, runtime, stability
 from .contact import ContactLaw
 from .engine import Engine
 from .errors import FaultError, SceneError, StabilityError
-from .io import atomic_savez
 from .scene import Scene
 
 # scenes below this many grains run serially in one launch per chunk: measured on 2 cores
@@ -352,9 +350,15 @@ class Simulation:
         start = (e.old_start if from_old_list else e.nb_start).to_numpy()[:n + 1]
         out["nb_start"] = start
         out["pair_j"] = (e.old_j if from_old_list else e.pair_j).to_numpy()[:npairs]
-        if not from_old_list:       # the forces of the last step, so contacts() reads right at once
-            for name in ("pf", "pft") + (("pmr",) if self.cfg.rolling else ()):
+        if not from_old_list:
+            # at a step boundary the list is current: kept whole (with what decides the next
+            # rebuild: x_ref, wall_ref, st[LAST]), the resumed run rebuilds at the same steps;
+            # the forces of the last step, so that contacts() reads right at once
+            for name in ("pf", "pft", "parm", "pair_i", "inc") + (("pmr",) if self.cfg.rolling else ()):
                 out[name] = getattr(e, name).to_numpy()[:npairs]
+            out["inc_start"] = e.inc_start.to_numpy()[:n + 1]
+            if self.cfg.walls:
+                out["wnear"], out["wall_ref"] = e.wnear.to_numpy()[:n], e.wall_ref.to_numpy()
         if self.cfg.friction:
             out["pair_dt"] = (e.old_dt if from_old_list else e.pair_dt).to_numpy()[:npairs]
         if self.cfg.rolling:
@@ -399,11 +403,23 @@ class Simulation:
         if self.cfg.energy:
             put(e.e_diss, s["e_diss"], e.N_cap)
             put(e.e_wall, s["e_wall"], e.N_cap)
-        for name in ("pf", "pft", "pmr"):
+        for name in ("pf", "pft", "pmr", "parm"):
             if name in s:
                 put(getattr(e, name), s[name].astype(fp), e.P)
         st = s["st"].copy()
-        st[Engine.HALT], st[Engine.NFAULT], st[Engine.FORCE] = 0, 0, 1   # the next step rebuilds the list
+        st[Engine.HALT], st[Engine.NFAULT] = 0, 0
+        if "inc" in s:      # a whole list at a step boundary (a checkpoint): the run goes on as if never stopped
+            put(e.pair_i, s["pair_i"].astype(np.int32), e.P)
+            put(e.inc, s["inc"].astype(np.int32), e.P)
+            put(e.inc_start, s["inc_start"].astype(np.int32), e.N_cap + 1)
+            if self.cfg.walls:
+                put(e.wnear, s["wnear"].astype(np.int32), e.N_cap)
+                e.wall_ref.from_numpy(s["wall_ref"].astype(fp))
+            e.st.from_numpy(st.astype(np.int32))
+            e.sf.from_numpy(s["sf"])
+            self.steps_done, self.t0 = int(s["steps_done"]), float(s["t0"])
+            return
+        st[Engine.FORCE] = 1      # the next step rebuilds the list
         # the incident list from the restored rows (springs handed over unchanged)
         tmp = st.copy()
         tmp[Engine.NEED] = 1
@@ -415,28 +431,34 @@ class Simulation:
         # FORCE = 1: the next pass of the step kernel rebuilds the list from the restored one
         # (handing its springs over), mid-step after a grown list, or at a step boundary
 
-    def save_checkpoint(self, path) -> str:
-        """Write the whole state and the scene, atomically (temporary file, then rename)."""
-        s = self.export_state()
-        meta = dict(scene=self.scene.to_toml_string(), dt=self.dt, integrator=self.integrator.name,
-                    order=self.order.tolist(), pair_capacity=self.eng.P,
-                    broadphase=self.broadphase.name, mode=self.mode, wall_s=self.wall_s, e0=self.e0)
-        return atomic_savez(path, meta=np.array(json.dumps(meta)), **{k: np.asarray(v) for k, v in s.items()})
+    def save_checkpoint(self, path, frames: dict | None = None) -> str:
+        """Write the whole state and the scene atomically (see checkpoint.py); `frames`: arrays
+        kept so far (the runner's trajectory), given back by checkpoint.read."""
+        from . import checkpoint
+        meta = dict(scene=self.scene.to_toml_string(), fingerprint=checkpoint.fingerprint(self.scene),
+                    name=self.scene.name, dt=self.dt, integrator=self.integrator.name, order=self.order.tolist(),
+                    pair_capacity=self.eng.P, broadphase=self.broadphase.name, mode=self.mode,
+                    wall_s=self.wall_s, e0=self.e0)
+        return checkpoint.write(path, meta, self.export_state(), frames)
 
     @classmethod
-    def from_checkpoint(cls, path, **kw) -> "Simulation":
-        """Resume a run saved by save_checkpoint (in deterministic mode, bit for bit)."""
-        with np.load(path) as z:
-            d = {k: z[k] for k in z.files}
-        meta = json.loads(str(d.pop("meta")))
-        scene = Scene.from_toml_string(meta["scene"])
+    def from_checkpoint(cls, path, scene: Scene | None = None, **kw) -> "Simulation":
+        """Resume a run saved by save_checkpoint (in deterministic mode, bit for bit). With
+        `scene`, a checkpoint of another scene is refused (only its length may differ)."""
+        from . import checkpoint
+        meta, d, _ = checkpoint.read(path, scene)
+        saved = Scene.from_toml_string(meta["scene"])
         kw.setdefault("integrator", meta["integrator"])
         kw.setdefault("broadphase", meta["broadphase"])
         kw.setdefault("mode", meta["mode"])
         kw.setdefault("pair_capacity", max(int(meta["pair_capacity"]), int(1.5 * len(d["pair_j"])) + 64))
-        sim = cls(scene, dt=meta["dt"], _prime=False, _order=meta["order"], **kw)
+        sim = cls(saved, dt=meta["dt"], _prime=False, _order=meta["order"], **kw)
+        if sim.eng.P < len(d["pair_j"]) or len(meta["order"]) != sim.n:
+            sim.close()
+            raise SceneError(f"checkpoint {path}: its state does not fit its scene; fix: resume from an intact checkpoint")
         sim.import_state(d)
-        sim.e0 = meta["e0"]
+        sim.e0 = meta.get("e0")
+        sim.wall_s = float(meta.get("wall_s") or 0.0)
         return sim
 
     # ------------------------------------------------------------------ results
