@@ -31,7 +31,7 @@ def bench_csv() -> str:
 
 
 def settled_scene(tiles: int = 1, steps: int = 1000, broadphase: str = "grid", precision: str = "f64",
-                  friction: bool = True, n_limit: int | None = None):
+                  friction: bool = True, n_limit: int | None = None, arch: str = "cpu"):
     """The settled packing with the benchmark's physics (module docstring), tiled `tiles` times;
     `n_limit` keeps a slice of about that many grains (the whole depth, closed by a wall)."""
     from .scene import Contact, Run, Scene
@@ -52,24 +52,27 @@ def settled_scene(tiles: int = 1, steps: int = 1000, broadphase: str = "grid", p
     walls = [Wall.line((0.0, 0.0), (1.0, 0.0)), Wall.line((width * tiles, 0.0), (-1.0, 0.0)),
              Wall.line((0.0, 0.0), (0.0, 1.0))]
     run = Run(gravity=(0.0, -10.0), dt=2.0e-4, steps=steps, broadphase=broadphase, skin=0.3,
-              neighbor_every=1000000, output_every=steps, precision=precision,
+              neighbor_every=1000000, output_every=steps, precision=precision, arch=arch,
               track_energy=False)    # LAMMPS keeps no dissipation account either
     return Scene(x=x, r=r, contact=contact, walls=walls, run=run, name=f"settled_{tiles}x")
 
 
 def time_demlab(tiles=1, steps=1000, broadphase="grid", precision="f64", mode="auto", friction=True, n_limit=None,
-                energy=False):
+                energy=False, arch="cpu"):
     """Run the settled scene; returns a dict of figures (wall time excludes set-up and compile)."""
+    import taichi as ti
     from .simulation import Simulation
     from . import runtime
-    scene = settled_scene(tiles, steps, broadphase, precision, friction, n_limit)
+    scene = settled_scene(tiles, steps, broadphase, precision, friction, n_limit, arch)
     t0 = time.perf_counter()
     sim = Simulation(scene, mode=mode, energy=energy)
     setup = time.perf_counter() - t0
     sim.step(min(20, steps))           # compile the step kernel, warm caches
     first = time.perf_counter() - t0
+    ti.sync()                          # a GPU runs asynchronously: time whole kernels
     w0, s0 = sim.wall_s, sim.steps_done
     sim.step(steps)
+    ti.sync()
     wall = sim.wall_s - w0
     n_steps = sim.steps_done - s0
     summ = sim.summary()
@@ -78,7 +81,7 @@ def time_demlab(tiles=1, steps=1000, broadphase="grid", precision="f64", mode="a
                broadphase=broadphase, precision=precision, mode=sim.mode, threads=runtime.threads(),
                friction=friction, setup_s=setup, first_step_s=first, bytes_per_grain=sim.eng.bytes / scene.n,
                rebuilds=summ["neighbor_rebuilds"], ke=summ["kinetic_energy"], contacts=summ["contacts"],
-               rebuild_s=rebuild_s)
+               rebuild_s=rebuild_s, arch=arch, backend=runtime.backend())
     sim.close()
     return out
 

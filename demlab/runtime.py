@@ -21,7 +21,10 @@ def _arch(name: str):
     if name == "cpu":
         return ti.cpu
     if name == "gpu":
-        return ti.gpu
+        # Taichi's ti.gpu also probes OpenGL, whose probe crashes the process (segfault) on a
+        # machine without a display or GPU; these are the backends with f64 kernels. Without any,
+        # Taichi falls back to the CPU (runtime.backend() then says "x64")
+        return [ti.cuda, ti.vulkan, ti.metal, ti.amdgpu]
     raise SceneError(f"run.arch = {name!r} is unknown; fix: use \"cpu\" or \"gpu\"")
 
 
