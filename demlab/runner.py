@@ -31,15 +31,18 @@ def run_scene(scene: Scene, out: str, png: bool = False, gif: bool = False, chec
     t0 = time.perf_counter()
     if scene.run.steps == 0:
         return _write_initial(scene, out, png)
-    writers = _frame_writers(out, vtk, dump)        # before the engine: a missing extra costs no compile
+    if vtk:
+        from .output.vtk import require_meshio
+        require_meshio()                            # before the engine: a missing extra costs no compile
     if resume:
         from . import checkpoint
         _, _, kept = checkpoint.read(resume, scene)
         sim = Simulation.from_checkpoint(resume, scene)
     else:
         kept, sim = {}, Simulation(scene)
-    interrupted = None
+    interrupted, writers = None, []
     try:
+        writers = _frame_writers(out, vtk, dump, resume=sim if resume else None)
         # frames every output_every steps and the last one, whatever the checkpoint spacing
         frames = {k: list(kept.get(k, [])) for k in ("t", "x", "v", "omega")}
         every = scene.run.output_every
@@ -95,15 +98,16 @@ def run_scene(scene: Scene, out: str, png: bool = False, gif: bool = False, chec
         sim.close()
 
 
-def _frame_writers(out: str, vtk: bool, dump: bool) -> list:
-    """The optional per-frame outputs: a ParaView series in out/vtk, a dump out/trajectory.dump."""
+def _frame_writers(out: str, vtk: bool, dump: bool, resume=None) -> list:
+    """The optional per-frame outputs: a ParaView series in out/vtk, a dump out/trajectory.dump;
+    resuming (resume: the resumed Simulation), they keep their frames up to its step."""
     writers = []
     if vtk:
         from .output.vtk import VTKSeries
-        writers.append(VTKSeries(os.path.join(out, "vtk")))
+        writers.append(VTKSeries(os.path.join(out, "vtk"), resume_at=None if resume is None else resume.t + 0.5 * resume.dt))
     if dump:
         from .output.dump import DumpWriter
-        writers.append(DumpWriter(os.path.join(out, "trajectory.dump")))
+        writers.append(DumpWriter(os.path.join(out, "trajectory.dump"), resume_step=None if resume is None else resume.steps_done))
     return writers
 
 

@@ -275,3 +275,26 @@ def test_ctrl_c_on_demlab_run_writes_the_frames_so_far(tmp_path):
     d = read_lammps_dump(str(out / "trajectory.dump"))
     np.testing.assert_array_equal(d["x"], traj["x"])
     assert d["step"][-1] == summary["steps"]
+
+
+def test_a_resumed_run_continues_the_vtk_series_and_the_dump(tmp_path):
+    scene = pile(duration=0.6, output_every=500)
+    (tmp_path / "p.toml").write_text(scene.to_toml_string())
+    whole, part = tmp_path / "whole", tmp_path / "part"
+    assert run_main([str(tmp_path / "p.toml"), "--out", str(whole), "--vtk", "--dump", "--quiet"]) == 0
+    # the same run, cut after its checkpoint at step 1000 (a later frame is written, then lost)
+    short = pile(duration=0.6, output_every=500)
+    short.run.steps, short.run.duration = 1500, None
+    (tmp_path / "short.toml").write_text(short.to_toml_string())
+    assert run_main([str(tmp_path / "short.toml"), "--out", str(part), "--vtk", "--dump", "--quiet",
+                     "--checkpoint-every", "1000"]) == 0
+    assert run_main([str(tmp_path / "p.toml"), "--out", str(part), "--vtk", "--dump", "--quiet",
+                     "--resume", str(part / "checkpoint.npz")]) == 0
+    t_whole, _ = read_pvd(str(whole / "vtk" / "grains.pvd"))
+    t_part, files = read_pvd(str(part / "vtk" / "grains.pvd"))
+    assert t_part == t_whole
+    np.testing.assert_array_equal(read_vtu(files[-1])["points"],
+                                  read_vtu(read_pvd(str(whole / "vtk" / "grains.pvd"))[1][-1])["points"])
+    a, b = read_lammps_dump(str(whole / "trajectory.dump")), read_lammps_dump(str(part / "trajectory.dump"))
+    np.testing.assert_array_equal(a["step"], b["step"])
+    np.testing.assert_array_equal(a["x"], b["x"])

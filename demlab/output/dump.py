@@ -32,12 +32,15 @@ COLUMNS = ("id", "type", "x", "y", "z", "radius", "vx", "vy", "vz", "omegax", "o
 
 
 class DumpWriter:
-    """Appends frames to one text file (created, or emptied if it exists). `add(sim_or_frame)`."""
+    """Appends frames to one text file (created, or emptied if it exists; with `resume_step`, a
+    resumed run's step, the frames it holds up to that step included are kept). `add(sim_or_frame)`."""
 
-    def __init__(self, path: str):
+    def __init__(self, path: str, resume_step: int | None = None):
         self.path = str(path)
         os.makedirs(os.path.dirname(os.path.abspath(self.path)), exist_ok=True)
+        kept = _frames_before(self.path, resume_step) if resume_step is not None else ""
         self._file = open(self.path, "w")
+        self._file.write(kept)
         self.frames = 0
 
     def add(self, source) -> None:
@@ -66,3 +69,12 @@ class DumpWriter:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def _frames_before(path: str, step: int) -> str:
+    """The text of the frames of `path` (a dump written here) whose step is at most `step`."""
+    if not os.path.exists(path):
+        return ""
+    with open(path) as f:
+        blocks = f.read().split("ITEM: TIME\n")[1:]
+    return "".join("ITEM: TIME\n" + b for b in blocks if int(b.split("\n")[2]) <= step)

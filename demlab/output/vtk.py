@@ -38,7 +38,7 @@ from .frame import Frame, wall_contact_point, wall_polyline
 KINDS = ("grains", "contacts", "walls")
 
 
-def _meshio():
+def require_meshio():
     try:
         import meshio
     except ImportError:
@@ -58,26 +58,30 @@ class VTKSeries:
     .pvd collections. `add(sim_or_frame, point_data=None)`: point_data maps a name to a per-grain
     array, (n,) scalars or (n, 2) / (n, 3) vectors, in input order."""
 
-    def __init__(self, folder: str):
+    def __init__(self, folder: str, resume_at: float | None = None):
+        """resume_at: a resumed run's time; the series already in `folder` keeps its frames
+        before that time (later ones are dropped) and goes on from there."""
         self.folder = str(folder)
         os.makedirs(self.folder, exist_ok=True)
-        self.meshio = _meshio()
+        self.meshio = require_meshio()
         self.entries = {kind: [] for kind in KINDS}    # kind -> [(t, file name)]
         self._bounds = None
+        if resume_at is not None:
+            for kind in KINDS:
+                self.entries[kind] = [e for e in read_pvd(os.path.join(self.folder, f"{kind}.pvd")) if e[0] < resume_at]
 
     # a Simulation callback: vtk.add(sim)
     def add(self, source, point_data: dict | None = None) -> None:
         frame = source if isinstance(source, Frame) else Frame.of(source)
-        k = len(self.entries["grains"])
-        self._write("grains", k, frame.t, self._grains(frame, point_data or {}))
-        self._write("contacts", k, frame.t, self._contacts(frame))
+        self._write("grains", frame.t, self._grains(frame, point_data or {}))
+        self._write("contacts", frame.t, self._contacts(frame))
         if frame.walls:
             if self._bounds is None:        # infinite lines keep one length over the series
                 self._bounds = frame.bounds()
-            self._write("walls", k, frame.t, self._walls(frame))
+            self._write("walls", frame.t, self._walls(frame))
 
-    def _write(self, kind, k, t, mesh):
-        name = f"{kind}_{k:06d}.vtu"
+    def _write(self, kind, t, mesh):
+        name = f"{kind}_{len(self.entries[kind]):06d}.vtu"
         self.meshio.write(os.path.join(self.folder, name), mesh, file_format="vtu")
         self.entries[kind].append((float(t), name))
 
@@ -162,6 +166,13 @@ class VTKSeries:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def read_pvd(path: str) -> list:
+    """The (time, file name) entries of a collection written by write_pvd; [] when there is none."""
+    if not os.path.exists(path):
+        return []
+    return [(float(d.get("timestep")), d.get("file")) for d in ET.parse(path).getroot().iter("DataSet")]
 
 
 def write_pvd(path: str, entries) -> str:
