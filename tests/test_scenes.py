@@ -343,8 +343,11 @@ def test_drum_circulates_and_sends_the_large_grains_to_the_foot():
     assert np.mean(v[surface, 0]) < 0.0, "the free surface avalanches back"
     after = conveyor.segregation(x, s.r)
     print("segregation (large minus small, in d):", before, "->", after)
-    # the large grains ride the surface down to the foot of the slope, far from the belt's end wall
-    assert after["dx"] < before["dx"] - 3.0, (before, after)
+    # the large grains ride the surface down to the foot of the slope, far from the belt's end wall.
+    # One run is chaotic: five runs whose start differed by 1e-9 d (what another processor's rounding
+    # does) moved the large grains by 3.3 to 5.1 d (mean 4.4, standard deviation 0.7); 1.5 d is four
+    # standard deviations below the mean.
+    assert after["dx"] < before["dx"] - 1.5, (before, after)
 
 
 # --------------------------------------------------------------------------------------------
