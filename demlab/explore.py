@@ -136,14 +136,25 @@ def drop_disk(e: float, height: float = 2.0, kn: float = 1.0e5, duration: float 
 
 
 def _draw_bounce(fig, e, res):
+    _plot(fig, [(res["t"], res["y"] - res["r"], "lowest point of the disk")], ylabel="height",
+          hlines=[(res["height"] * e ** (2 * k), None) for k in range(1, 6)],
+          title=f"e asked {e:.2f}, measured {res['e_measured']:.3f} (dashed: bounce heights h0 e^2k)")
+
+
+def _plot(fig, curves, *, ylabel, title, hlines=(), vlines=(), legend="upper right"):
+    """One axes against t: curves [(t, y, label)], dashed horizontal and dotted vertical guides
+    [(value, label or None)]."""
     ax = fig.subplots(1, 1)
-    ax.plot(res["t"], res["y"] - res["r"], label="lowest point of the disk")
-    for k in range(1, 6):
-        ax.axhline(res["height"] * e ** (2 * k), color="0.7", lw=0.8, ls="--")
+    for t, y, label in curves:
+        ax.plot(t, y, label=label)
+    for value, label in hlines:
+        ax.axhline(value, color="0.6", lw=0.8, ls="--", label=label)
+    for value, label in vlines:
+        ax.axvline(value, color="k", ls=":", label=label)
     ax.set_xlabel("t")
-    ax.set_ylabel("height")
-    ax.set_title(f"e asked {e:.2f}, measured {res['e_measured']:.3f} (dashed: bounce heights h0 e^2k)")
-    ax.legend(loc="upper right")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.legend(loc=legend)
 
 
 def restitution_explorer(value: float = 0.6) -> Explorer:
@@ -178,15 +189,9 @@ def slide_disk(mu: float, v0: float = 2.0, kn: float = 1.0e5) -> dict:
 
 
 def _draw_slide(fig, mu, res):
-    ax = fig.subplots(1, 1)
-    ax.plot(res["t"], res["v"], label="v (centre)")
-    ax.plot(res["t"], res["omega_r"], label="-ω r (rim)")
-    ax.axvline(res["t_roll"], color="k", ls=":", label="t = v0 / (3 μ g)")
-    ax.axhline(2 * res["v0"] / 3, color="0.6", ls="--", label="2 v0 / 3")
-    ax.set_xlabel("t")
-    ax.set_ylabel("speed")
-    ax.set_title(f"μ = {mu:.2f}: rolls at t = {res['t_roll_measured']:.3f} (rigid body {res['t_roll']:.3f})")
-    ax.legend(loc="lower right")
+    _plot(fig, [(res["t"], res["v"], "v (centre)"), (res["t"], res["omega_r"], "-ω r (rim)")], ylabel="speed",
+          hlines=[(2 * res["v0"] / 3, "2 v0 / 3")], vlines=[(res["t_roll"], "t = v0 / (3 μ g)")], legend="lower right",
+          title=f"μ = {mu:.2f}: rolls at t = {res['t_roll_measured']:.3f} (rigid body {res['t_roll']:.3f})")
 
 
 def friction_explorer(value: float = 0.3) -> Explorer:
