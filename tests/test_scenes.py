@@ -20,11 +20,11 @@ import pytest
 from PIL import Image
 
 from demlab import Scene, Simulation
-from demlab.errors import SceneError
+from demlab.errors import SceneError, StabilityError
 from demlab.render import force_chains_rgb, frame_rgb
 from demlab.scenes import SCENES, load, make, toml_path
 from demlab.scenes import avalanche, compression, conveyor, heap, hourglass, silo
-from demlab.scenes._common import material, run_frames, run_settings
+from demlab.scenes._common import MEAN_AREA, material, run_frames, run_settings
 from demlab.walls import Wall
 
 WHITE = np.array([255, 255, 255])
@@ -173,6 +173,56 @@ def test_silo_rate_does_not_depend_on_fill_height_above_the_width():
     # height; grains barely change. Measured: 1.05, 1.24, 1.07 (mean 1.12). From H = 24 (the fill
     # drops to one width during the window) the same seeds gave 1.2-1.6: not yet screened.
     assert np.mean(ratios) < 1.3, ratios
+
+
+def pour_peak_overlap(scene, settle_time=2.0):
+    """Largest overlap / mean diameter over a poured silo's fall and the settling after it."""
+    top = float(scene.x[:, 1].max())
+    peak = 0.0
+    with Simulation(scene) as sim:
+        while sim.t < settle_time + math.sqrt(2.0 * top / 9.81):
+            sim.run(duration=0.05)
+            peak = max(peak, sim.summary()["max_overlap_over_diameter"])
+    return peak
+
+
+def pour_fall(scene):
+    """Fall of the top of a poured fill: the loose column's top minus the dense (0.8) one's."""
+    return scene.packing["box"][3] - scene.n * MEAN_AREA / (0.8 * 16.0)
+
+
+def test_a_poured_fill_overlaps_as_a_binary_impact_at_the_fall_speed():
+    """The cause of the overlap fault of tall pours: a grain lands at v = sqrt(2 g h) and a linear
+    spring stops it after v sqrt(m*/kn) (m* of two mean grains). Measured peak / estimate at
+    kn = 2e4: 0.83-0.98 (fill 24 poured at 0.3), 0.90-1.00 (fill 36 at 0.45), seeds 1-3."""
+    ratios = []
+    for seed in (1, 2, 3):
+        s = silo.make_silo(width=16.0, height=24.0, orifice=6.0, fill="pour", loose_fraction=0.3, seed=seed, kn=2e4)
+        ratios.append(pour_peak_overlap(s) / silo.impact_overlap(pour_fall(s), 2e4, 0.5 * MEAN_AREA))
+    print("peak overlap / impact estimate:", ratios)
+    assert 0.7 < np.mean(ratios) < 1.2 and max(ratios) < 1.25, ratios
+    # a 72-high fill poured at 0.3 with that stiffness falls ~115 d: about half a radius, a fault
+    s = silo.make_silo(width=16.0, height=72.0, orifice=6.0, fill="pour", loose_fraction=0.3, seed=1, kn=2e4)
+    with pytest.raises(StabilityError, match="overlap"):
+        pour_peak_overlap(s)
+
+
+def test_a_tall_poured_silo_fills_clean_then_flows_when_the_gate_opens():
+    """Fill 72 poured at 0.3 (the case above that faults): the pour's drag caps the landing speed
+    at that of a fall of POUR_FALL, so the peak overlap is that impact's (measured 0.86-1.08 of
+    the estimate, seeds 1-3); once at rest the gate slides open and the silo flows."""
+    s = silo.make_silo(width=16.0, height=72.0, orifice=6.0, fill="pour", loose_fraction=0.3, seed=2)
+    estimate = silo.impact_overlap(silo.POUR_FALL, s.contact.kn, 0.5 * MEAN_AREA)
+    with Simulation(s) as sim:
+        fill = silo.fill_and_open(sim)
+        gate = sim.walls_now()[silo.gate_of(s)]
+        out = silo.discharge(s, sim=sim, duration=3.0, stop_fraction=0.05)
+    print("pour:", fill, "estimate", estimate)
+    assert fill["max_overlap"] < 1.25 * estimate
+    left, right = silo.orifice_of(s)
+    assert min(gate.a[0], gate.b[0]) == pytest.approx(right)   # slid out of the way, under the floor
+    assert out.fill_height == pytest.approx(72.0, rel=0.08)     # compacted to the dense fill height
+    assert not out.clogged and out.count[-1] >= 0.05 * s.n      # grains leave through a 6 d orifice
 
 
 @pytest.mark.slow

@@ -13,6 +13,22 @@ What to measure (tests/test_scenes.py does):
   the weight (Janssen), the orifice sees only the local arch;
 - at a few grain diameters, arches form across the orifice and the flow stops (clogging);
   the force chains show the arch.
+
+Two ways to fill it. ``fill="deposit"`` (the default) lays the grains at rest, layer by layer.
+``fill="pour"`` is the lecture's "compaction pour écoulement en silo": a loose random packing
+above the floor, the orifice closed by a gate, falls and compacts under gravity; once at rest
+the gate slides open (``fill_and_open``; ``discharge`` calls it). Why a free pour fails: every
+grain of a loose column falls together and lands at v = sqrt(2 g h), h the loose column's
+height minus the dense one's, and a linear spring stops an impact after v sqrt(m*/kn)
+(``impact_overlap``; measured peaks are 0.83 to 1.0 of it). A 72-high fill poured at a fraction
+of 0.3 falls about 115 d: at kn = 2e4 that is half a radius, an overlap fault. Stiffening the
+contact to keep that overlap small would cost steps in sqrt(kn), growing with the height; the
+pour scales the fall instead: a background drag (the air of a real pour) caps the falling
+speed at ``terminal_speed`` (default POUR_SPEED, that of a free fall of POUR_FALL = 8
+diameters: an impact overlap of about 0.06 d, measured 0.048-0.060 for a 72-high fill),
+whatever the height. When the gate opens, the fill, loaded by its own weight, relaxes: the first
+grains leave faster than from a deposit fill (whose grains start unloaded): about 10 d per time
+unit 0.1 after the opening, against 4 (soft contacts give back their compression).
 """
 from __future__ import annotations
 
@@ -24,18 +40,39 @@ import numpy as np
 from ..errors import SceneError
 from ..scene import Scene
 from ..walls import Wall
-from ._common import MEAN_AREA, RADIUS, grains_for, material, packed_scene, positive, run_settings
+from ._common import G, KN, MEAN_AREA, RADIUS, grains_for, material, packed_scene, positive, run_settings
+
+
+FILLS = ("deposit", "pour")
+LOOSE_FRACTION = 0.45   # packing fraction of a poured fill before it falls (random, below RSA's 0.547)
+POUR_FALL = 8.0                         # a pour lands as if it fell this far (mean diameters) ...
+POUR_SPEED = math.sqrt(2.0 * G * POUR_FALL)   # ... at this terminal speed, whatever the fill height
+GATE_DROP = 0.05        # the gate lies this far (mean diameters) below the floor, so grains on the floor never touch it
+
+
+def impact_overlap(fall: float, kn: float, m_star: float, g: float = G) -> float:
+    """Peak overlap (length) of a binary impact at the speed of a free fall from height `fall`.
+
+    v = sqrt(2 g fall); an undamped linear spring stops the pair after v / omega_0 =
+    v sqrt(m*/kn) (a dashpot only lowers it). m_star: reduced mass of the pair (mass units).
+    """
+    return math.sqrt(2.0 * g * fall) * math.sqrt(m_star / kn)
 
 
 def make_silo(width: float = 16.0, height: float = 24.0, orifice: float = 6.0, n: int | None = None,
               seed: int = 1, mu: float = 0.5, mu_roll: float = 0.0, catch_depth: float | None = None,
-              duration: float = 10.0) -> Scene:
+              duration: float = 10.0, fill: str = "deposit", loose_fraction: float = LOOSE_FRACTION,
+              kn: float | None = None) -> Scene:
     """A silo `width` x ~`height` (in mean diameters) with an orifice `orifice` wide.
 
     n: number of grains (default: enough to fill to `height`); catch_depth: how far below the
     orifice the catch floor lies (default: deep enough to hold every grain, so the heap under
-    the orifice never reaches it).
+    the orifice never reaches it). fill: "deposit" (grains laid at rest) or "pour" (a random
+    packing at `loose_fraction` above a closed gate, the last wall; see the module docstring).
+    kn: the normal stiffness (default: the scenes' standard one).
     """
+    if fill not in FILLS:
+        raise SceneError(f"silo fill = {fill!r} is unknown; fix: fill = \"deposit\" or \"pour\"")
     width = positive(width, "silo width", "e.g. width = 16 (grain diameters)")
     height = positive(height, "silo height", "e.g. height = 24")
     orifice = positive(orifice, "silo orifice", "e.g. orifice = 6 (grain diameters)")
@@ -43,8 +80,17 @@ def make_silo(width: float = 16.0, height: float = 24.0, orifice: float = 6.0, n
         raise SceneError(f"silo orifice = {orifice:g} leaves no floor in a silo {width:g} wide; "
                          f"fix: orifice < width - 2 (a grain diameter of floor on each side)")
     n = grains_for(width * height) if n is None else int(n)
-    # the packer's box is taller than the fill so that n grains always fit; they settle to ~height
-    box = [0.0, 0.0, width, round(1.6 * height + 4.0, 6)]
+    method = "deposit"
+    if fill == "pour":
+        loose_fraction = positive(loose_fraction, "silo loose_fraction", "e.g. loose_fraction = 0.45")
+        if loose_fraction > 0.5:
+            raise SceneError(f"silo loose_fraction = {loose_fraction:g}: a random packing barely reaches 0.55; "
+                             f"fix: loose_fraction <= 0.5 (or fill = \"deposit\" for a dense fill)")
+        top = round(n * MEAN_AREA / (loose_fraction * width), 6)
+        box, method = [0.0, 0.0, width, top], "random"
+    else:
+        # the packer's box is taller than the fill so that n grains always fit; they settle to ~height
+        box = [0.0, 0.0, width, round(1.6 * height + 4.0, 6)]
     packing = dict(n=n, radius=list(RADIUS), box=box, seed=int(seed))
     if catch_depth is None:
         catch_depth = round(1.3 * n * MEAN_AREA / (0.75 * width) + 10.0, 1)
@@ -53,7 +99,10 @@ def make_silo(width: float = 16.0, height: float = 24.0, orifice: float = 6.0, n
     walls = [Wall.line((0.0, 0.0), (1.0, 0.0)), Wall.line((width, 0.0), (-1.0, 0.0)),
              Wall.segment((0.0, 0.0), (a, 0.0)), Wall.segment((b, 0.0), (width, 0.0)),
              Wall.line((0.0, -catch_depth), (0.0, 1.0))]
-    s = packed_scene("deposit", packing, contact=material(mu, mu_roll), walls=walls,
+    if fill == "pour":
+        walls.append(Wall.segment((a, -GATE_DROP), (b, -GATE_DROP)))
+    kn = KN if kn is None else positive(kn, "silo kn", "e.g. kn = 2e4, or omit it")
+    s = packed_scene(method, packing, contact=material(mu, mu_roll, kn=kn), walls=walls,
                      run=run_settings(duration), name="silo")
     return s
 
@@ -65,6 +114,56 @@ def orifice_of(scene: Scene) -> tuple[float, float]:
         raise SceneError("this scene has no silo floor (two segments at y = 0); fix: build it with make_silo")
     left, right = sorted(segs, key=lambda w: min(w.a[0], w.b[0]))
     return max(left.a[0], left.b[0]), min(right.a[0], right.b[0])
+
+
+def gate_of(scene: Scene) -> int | None:
+    """Index of the gate (a segment under the orifice, GATE_DROP below the floor), or None."""
+    left, right = orifice_of(scene)
+    for k, w in enumerate(scene.walls):
+        if w.kind == "segment" and np.allclose(sorted([w.a[0], w.b[0]]), [left, right]) and \
+                np.allclose([w.a[1], w.b[1]], -GATE_DROP):
+            return k
+    return None
+
+
+def fill_and_open(sim, terminal_speed: float = POUR_SPEED, ke_tol: float = 1e-3, max_time: float = 60.0,
+                  open_time: float = 0.25) -> dict:
+    """Let a poured silo fall onto its closed gate and come to rest, then slide the gate open.
+
+    While it fills, every grain's velocity is scaled down every 0.05 time units by a drag
+    exp(-g dt / terminal_speed): a falling grain's speed tends to terminal_speed (length/time).
+    At rest: kinetic energy per grain below ke_tol x m g d (mean mass, d = 1) at two checks in
+    a row, 0.2 time units apart. The gate then slides sideways under the floor by the orifice
+    width in `open_time` and stops (grains on the floor never touch it: it lies GATE_DROP
+    below). Returns {"t_open": time the gate started to open, "max_overlap": the largest
+    overlap / mean diameter seen at the checks of the fill}.
+    """
+    scene = sim.scene
+    gate = gate_of(scene)
+    if gate is None:
+        raise SceneError("this silo has no gate; fix: build it with make_silo(fill=\"pour\")")
+    terminal_speed = positive(terminal_speed, "silo terminal_speed", "a speed, e.g. 12.5 (a fall of 8 diameters)")
+    left, right = orifice_of(scene)
+    g = float(np.hypot(*scene.run.gravity))
+    ke_max = ke_tol * scene.n * float(np.mean(scene.m)) * g
+    chunk = max(1, int(round(0.05 / sim.dt)))
+    drag = math.exp(-g * chunk * sim.dt / terminal_speed)
+    calm, peak = 0, 0.0
+    while calm < 2:
+        if sim.t > max_time:
+            raise SceneError(f"silo fill: still moving after t = {max_time:g} (kinetic energy "
+                             f"{sim.energies()['kinetic']:.3g}, at rest below {ke_max:.3g}); fix: raise max_time")
+        for _ in range(4):
+            sim.run(steps=chunk, every=chunk)
+            sim.scale_velocities(drag)
+        peak = max(peak, sim.summary()["max_overlap_over_diameter"])
+        calm = calm + 1 if sim.energies()["kinetic"] < ke_max else 0
+    t_open = sim.t
+    steps = max(1, int(round(open_time / sim.dt)))
+    sim.set_wall_velocity(gate, ((right - left) / (steps * sim.dt), 0.0))
+    sim.run(steps=steps, every=steps)
+    sim.set_wall_velocity(gate, (0.0, 0.0))
+    return {"t_open": t_open, "max_overlap": peak}
 
 
 @dataclass
@@ -100,7 +199,9 @@ def discharge(scene: Scene, duration: float | None = None, record_every: float =
 
     stop_fraction: stop once this fraction of the grains has left. A run counts as clogged when
     no grain leaves for `clog_after` time units while grains remain above the orifice and the
-    flow had started; it stops there (an arch that held that long is a clog, not a pause).
+    flow had started; it stops there (an arch that held that long is a clog, not a pause). A
+    poured silo (with a gate) is first filled and opened (fill_and_open); `duration` then
+    counts from the opening.
     """
     from ..simulation import Simulation
     duration = scene.run.duration if duration is None else duration
@@ -108,14 +209,17 @@ def discharge(scene: Scene, duration: float | None = None, record_every: float =
     d_mean = 2.0 * float(np.mean(scene.r))
     below = -d_mean
     m = scene.m
-    fill = float(np.max(scene.x[:, 1] + scene.r))
     own = sim is None
     sim = Simulation(scene) if own else sim
     try:
+        gate = gate_of(scene)
+        if gate is not None and np.allclose(sim.walls_now()[gate].a, scene.walls[gate].a):
+            fill_and_open(sim)   # still closed
+        fill = float(np.max(sim.state()["x"][:, 1] + scene.r))
         every = max(1, int(round(record_every / sim.dt)))
         steps = int(round(duration / sim.dt))
         ts, mass, count = [], [], []
-        clogged, clog_t, last_change = False, None, 0.0
+        clogged, clog_t, last_change = False, None, sim.t
         done = 0
         while True:
             st = sim.state()
