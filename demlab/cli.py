@@ -15,6 +15,7 @@ COMMANDS = {
     "make-student": ("demlab.grading.student", "main", "generate lessons/ from solutions/"),
     "bench": ("demlab.bench", "main", "speed on the benchmark scene: demlab bench [--tiles K]"),
     "export-lammps": ("demlab.export.lammps", "export_main", "write a LAMMPS deck: demlab export-lammps scene.toml DIR"),
+    "course": ("demlab.site", "main", "build the course website: demlab course build --out SITE"),
     "compare": ("demlab.export.lammps", "compare_main", "run LAMMPS and demlab on DIR and compare"),
 }
 
