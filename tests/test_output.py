@@ -3,6 +3,7 @@ the VTU and PVD files by a parser of the VTK XML format written here from the fo
 (ElementTree, base64, zlib), and by Kitware's own `vtk` reader when it is installed; the dump by
 demlab's LAMMPS reader and by `lmp` itself (`read_dump`)."""
 import base64
+import functools
 import os
 import shutil
 import subprocess
@@ -298,3 +299,23 @@ def test_a_resumed_run_continues_the_vtk_series_and_the_dump(tmp_path):
     a, b = read_lammps_dump(str(whole / "trajectory.dump")), read_lammps_dump(str(part / "trajectory.dump"))
     np.testing.assert_array_equal(a["step"], b["step"])
     np.testing.assert_array_equal(a["x"], b["x"])
+
+
+def test_ovito_opens_the_dump_with_its_properties_and_times(pile_run):
+    try:
+        from ovito.io import import_file
+    except ImportError:
+        pytest.skip("the ovito Python module is not installed (pip install -e '.[test]' brings it)")
+    traj = np.load(pile_run / "trajectory.npz")
+    pipeline = import_file(str(pile_run / "trajectory.dump"))
+    assert pipeline.source.num_frames == len(traj["t"])
+    for k in (0, len(traj["t"]) - 1):
+        data = pipeline.compute(k)
+        p = data.particles
+        # OVITO's number parser may round the 17th digit: equal to 2 units in the last place
+        same = functools.partial(np.testing.assert_allclose, rtol=5e-16, atol=0)
+        same(p.positions[...][:, :2], traj["x"][k])
+        np.testing.assert_allclose(p["Radius"][...], traj["r"], rtol=1e-7)     # OVITO keeps radii in float32
+        same(p["Velocity"][...][:, :2], traj["v"][k])
+        same(p["Angular Velocity"][...][:, 2], traj["omega"][k])
+        assert data.attributes["Time"] == pytest.approx(traj["t"][k], rel=1e-15)
