@@ -16,7 +16,8 @@ The explorers of the lessons:
   after and before the first impact against the e asked, and the bounce heights e^(2k) h0;
 - `friction_explorer` (lesson 4): a disk thrown sliding along the floor; it rolls after
   t = v0 / (3 mu g) at v = 2 v0 / 3, whatever mu;
-- `orifice_explorer` (lesson 10): a small silo discharging through an orifice of width D.
+- `orifice_explorer` (lesson 10): a small silo discharging through an orifice of width D, with
+  an animation of the discharge under the figure.
 """
 from __future__ import annotations
 
@@ -47,13 +48,14 @@ class Explorer:
     `step`, starting at `value`; `static` are the values of the static fallback."""
 
     def __init__(self, run: Callable, draw: Callable, *, name: str, low: float, high: float, step: float,
-                 value: float, static: tuple, figsize=(10.0, 3.6)):
+                 value: float, static: tuple, figsize=(10.0, 3.6), animate: Callable | None = None):
         for label, v in (("value", value), *((f"static value {s}", s) for s in static)):
             if not (low <= v <= high):
                 raise SceneError(f"explorer {name}: {label} = {v} lies outside [{low}, {high}]; fix: a value in range")
         self.run, self.draw = run, draw
         self.name, self.low, self.high, self.step = name, low, high, step
         self.value, self.static, self.figsize = value, tuple(static), figsize
+        self.animate = animate          # animate(result) -> GIF bytes, shown under the figure
         self.result = None
         self.slider = self.output = None
 
@@ -75,19 +77,25 @@ class Explorer:
         return self._widget() if use else self._static()
 
     def _static(self):
-        import matplotlib.pyplot as plt
         from .progress import in_notebook
-        figures = [self.update(v) for v in self.static]
-        if in_notebook():
-            from IPython.display import display
-            for fig in figures:
-                display(fig)
-                plt.close(fig)
+        figures = []
+        for v in self.static:
+            figures.append(self.update(v))
+            if in_notebook():
+                self._display(figures[-1])
         return figures
+
+    def _display(self, fig):
+        """The figure, then the animation when there is one."""
+        import matplotlib.pyplot as plt
+        from IPython.display import Image, display
+        display(fig)
+        plt.close(fig)
+        if self.animate is not None:
+            display(Image(data=self.animate(self.result), format="gif"))
 
     def _widget(self):
         import ipywidgets as w
-        import matplotlib.pyplot as plt
         from IPython.display import display
         self.slider = w.FloatSlider(value=self.value, min=self.low, max=self.high, step=self.step,
                                     description=self.name, continuous_update=False,
@@ -97,9 +105,7 @@ class Explorer:
         def redraw(change=None):
             with self.output:
                 self.output.clear_output(wait=True)
-                fig = self.update(self.slider.value)
-                display(fig)
-                plt.close(fig)
+                self._display(self.update(self.slider.value))
 
         self.slider.observe(redraw, names="value")
         redraw()
@@ -200,24 +206,59 @@ def friction_explorer(value: float = 0.3) -> Explorer:
 
 
 # ---------------------------------------------------------------------------- lesson 10
+class _Frames:
+    """A Simulation that keeps the states read from it, one per instant (the frames a measurement
+    looked at)."""
+
+    def __init__(self, sim):
+        self._sim, self.frames = sim, []
+
+    def __getattr__(self, name):
+        return getattr(self._sim, name)
+
+    def state(self):
+        st = self._sim.state()
+        if not self.frames or st["t"] != self.frames[-1]["t"]:
+            self.frames.append(st)
+        return st
+
+
 def small_silo(orifice: float, duration: float = 3.0, seed: int = 1) -> dict:
     """A silo 10 wide, filled about 8 high (mean grain diameter 1), discharging for `duration`
     through an orifice `orifice` wide. Returns the scene, the final state, the discharge record
-    (t, mass, count; demlab.scenes.silo.discharge) and the count of grains that left."""
+    (t, mass, count; demlab.scenes.silo.discharge), the count of grains that left, and the frames
+    the record was taken from (t, x, v: every 0.1 time unit)."""
     from .scenes import silo
     from .simulation import Simulation
     scene = silo.make_silo(width=10.0, height=8.0, orifice=orifice, seed=seed, duration=duration)
     with Simulation(scene) as sim:
-        rec = silo.discharge(scene, clog_after=1.0, sim=sim)
+        watched = _Frames(sim)
+        rec = silo.discharge(scene, clog_after=1.0, sim=watched)
         state = sim.state()
-    return dict(scene=scene, state=state, record=rec, left=int(rec.count[-1]), n=scene.n)
+    frames = {k: np.array([f[k] for f in watched.frames]) for k in ("t", "x", "v")}
+    return dict(scene=scene, state=state, record=rec, left=int(rec.count[-1]), n=scene.n, frames=frames)
+
+
+SILO_VIEW = (-1.0, -6.0, 11.0, 12.0)
+
+
+def silo_gif(result: dict, size: float = 3.5, dpi: float = 64) -> bytes:
+    """The discharge of small_silo as an animated GIF (bytes)."""
+    import tempfile
+    from .render import render_trajectory_gif
+    f, s = result["frames"], result["scene"]
+    with tempfile.TemporaryDirectory(prefix="demlab-gif-") as tmp:
+        path = render_trajectory_gif(os.path.join(tmp, "silo.gif"), f["x"], s.r, v=f["v"], t=f["t"], walls=s.walls,
+                                     bounds=SILO_VIEW, fps=10, progress=False, size=size, dpi=dpi)
+        with open(path, "rb") as gif:
+            return gif.read()
 
 
 def _draw_silo(fig, D, res):
     from .render import draw_frame
     ax_scene, ax_mass = fig.subplots(1, 2, gridspec_kw=dict(width_ratios=[1.0, 1.4]))
     st, s, rec = res["state"], res["scene"], res["record"]
-    draw_frame(ax_scene, st["x"], s.r, walls=s.walls, v=st["v"], bounds=(-1.0, -6.0, 11.0, 12.0), colorbar=False)
+    draw_frame(ax_scene, st["x"], s.r, walls=s.walls, v=st["v"], bounds=SILO_VIEW, colorbar=False)
     ax_scene.set_title(f"orifice D = {D:.1f}: {res['left']} of {res['n']} grains out"
                        + (" (clogged)" if rec.clogged else ""))
     ax_mass.plot(rec.t, rec.mass)
@@ -228,4 +269,4 @@ def _draw_silo(fig, D, res):
 
 def orifice_explorer(value: float = 4.0) -> Explorer:
     return Explorer(small_silo, _draw_silo, name="orifice D", low=0.5, high=7.5, step=0.5, value=value,
-                    static=(2.5, 5.0), figsize=(11.0, 4.2))
+                    static=(2.5, 5.0), figsize=(11.0, 4.2), animate=silo_gif)

@@ -5,7 +5,7 @@
     demlab course build --out site --execute 04_friction      # execute only these (others as stored)
     demlab course build --out site --lessons 02_normal_contact 04_friction
 
-Pages: the index (every lesson, linked), the README's quick tour, one page per lesson (its notebook,
+Pages: the index (every lesson, linked; an animation of lesson 10's silo), the README's quick tour, one page per lesson (its notebook,
 executed: figures and animations as the notebook draws them), the grading instructions, and the
 lecture's French terms as the lessons give them (« ... »). Open SITE/index.html in a browser, or
 serve the folder (`python -m http.server -d SITE`).
@@ -109,6 +109,7 @@ def write_sources(src: str, *, root: str, student: bool, lessons: list[str] | No
     with open(os.path.join(root, "README.md"), encoding="utf-8") as f:
         readme = f.read()
     version = "student notebooks: the exercises are left to do" if student else "solution notebooks, executed"
+    _write_animation(src)
     toc = "\n".join(f"lessons/{n}/lesson" for n in names)
     table = "\n".join(f"| [{lesson_title(os.path.join(src, 'lessons', n, 'lesson.ipynb'))}](lessons/{n}/lesson.ipynb) |"
                       for n in names)
@@ -117,6 +118,13 @@ def write_sources(src: str, *, root: str, student: bool, lessons: list[str] | No
 A teaching toolkit for the Discrete Element Method in 2D (rigid disks, the lecture's regularised
 contact, the leapfrog scheme), after G. Mollon's lecture « Mécanique des matériaux granulaires ».
 This site shows the {version}.
+
+```{{figure}} _static/silo.gif
+:alt: a small silo discharging through its orifice
+:width: 280px
+
+A small silo discharging (lesson 10): 78 disks, coloured by speed.
+```
 
 | lesson |
 |---|
@@ -154,6 +162,14 @@ glossary
            "beside their English names.\n\n| français | English | lesson |\n|---|---|---|\n" +
            "\n".join(row for _, row in sorted(rows)) + "\n")
     return names
+
+
+def _write_animation(src):
+    """The index's animation: the small silo of lesson 10's slider, discharging (a few seconds)."""
+    from .explore import silo_gif, small_silo
+    os.makedirs(os.path.join(src, "_static"), exist_ok=True)
+    with open(os.path.join(src, "_static", "silo.gif"), "wb") as f:
+        f.write(silo_gif(small_silo(5.0)))
 
 
 def _write(src, name, text):
@@ -241,7 +257,6 @@ def build_site(out: str, *, student: bool = False, lessons: list[str] | None = N
             if unknown:
                 raise SceneError(f"--execute {' '.join(unknown)}: not among the lessons built; fix: one of {', '.join(names)}")
         static = os.path.join(src, "_static")
-        os.makedirs(static)
         mathjax = _copy_mathjax(static)
         _favicon(os.path.join(static, "favicon.png"))
         _write(src, "conf.py", _conf(names, execute, student, mathjax, timeout))

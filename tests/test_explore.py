@@ -62,3 +62,15 @@ def test_a_value_outside_the_slider_is_refused():
     with pytest.raises(SceneError, match="static value"):
         explore.Explorer(explore.drop_disk, None, name="e", low=0.0, high=1.0, step=0.1, value=0.5, static=(2.0,))
     assert math.isfinite(explore.drop_disk(0.5)["e_measured"])
+
+
+def test_the_orifice_slider_animates_the_discharge_it_measured():
+    import io
+    from PIL import Image
+    res = explore.small_silo(5.0)
+    frames = res["frames"]
+    # the record was taken from these frames: grains a diameter below the orifice, frame by frame
+    below = (frames["x"][:, :, 1] < -2.0 * np.mean(res["scene"].r)).sum(axis=1)
+    np.testing.assert_array_equal(below[:len(res["record"].count)], res["record"].count)
+    im = Image.open(io.BytesIO(explore.silo_gif(res)))
+    assert im.format == "GIF" and im.n_frames == len(frames["t"])

@@ -105,6 +105,19 @@ def test_every_page_loads_without_a_console_error_and_its_images_decode(built, s
     assert seen_images[f"lessons/{EXECUTED}/lesson.html"] >= 5
 
 
+def test_the_index_animation_is_a_decoded_gif(built, server, browser):
+    import io
+    import urllib.request
+    from PIL import Image
+    browser.get(server + "/index.html")
+    gifs = browser.execute_script("return Array.from(document.images).filter(i => i.src.endsWith('.gif'))"
+                                  ".map(i => [i.src, i.complete, i.naturalWidth, i.naturalHeight]);")
+    assert len(gifs) == 1 and gifs[0][1] and gifs[0][2] > 100 and gifs[0][3] > 100, gifs
+    with urllib.request.urlopen(gifs[0][0]) as response:
+        im = Image.open(io.BytesIO(response.read()))
+        assert im.format == "GIF" and im.n_frames >= 20      # an animation, 0.1 time units a frame
+
+
 def test_mathematics_is_typeset_offline_and_the_pages_carry_the_course(built, server, browser):
     browser.get(f"{server}/lessons/{EXECUTED}/lesson.html")
     if built["mathjax"]:
