@@ -262,7 +262,7 @@ def build_site(out: str, *, student: bool = False, lessons: list[str] | None = N
         _write(src, "conf.py", _conf(names, execute, student, mathjax, timeout))
         if os.path.isdir(out):
             shutil.rmtree(out)
-        env = {"DEMLAB_WIDGETS": "0", "DEMLAB_PROGRESS": "0", "MPLBACKEND": "Agg", "ENABLE_TAICHI_HEADER_PRINT": "0",
+        env = {"DEMLAB_WIDGETS": "0", "DEMLAB_PROGRESS": "0", "ENABLE_TAICHI_HEADER_PRINT": "0",
                "PYTHONPATH": os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH")) if p)}
         saved = {k: os.environ.get(k) for k in env}
         os.environ.update(env)           # the notebooks' kernels inherit it

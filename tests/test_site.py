@@ -16,13 +16,14 @@ webdriver = pytest.importorskip("selenium.webdriver", reason="the browser check 
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 DRIVER = shutil.which("chromedriver")
-EXECUTED = "04_friction"
+# one lesson with `%matplotlib inline`, one drawing through the kernel's default backend
+EXECUTED = ["04_friction", "06_algorithm"]
 
 
 @pytest.fixture(scope="module")
 def built(tmp_path_factory):
     out = str(tmp_path_factory.mktemp("site") / "site")
-    info = site.build_site(out, execute=[EXECUTED])
+    info = site.build_site(out, execute=EXECUTED)
     return info
 
 
@@ -101,8 +102,9 @@ def test_every_page_loads_without_a_console_error_and_its_images_decode(built, s
         broken = [src for src, complete, width in images if not complete or width == 0]
         assert broken == [], (page, broken)
         seen_images[page] = len(images)
-    # the executed lesson's figures (its own and the slider's static fallback) are on its page
-    assert seen_images[f"lessons/{EXECUTED}/lesson.html"] >= 5
+    # the executed lessons' figures are on their pages (lesson 4: its own and the slider's fallback)
+    assert seen_images["lessons/04_friction/lesson.html"] >= 5
+    assert seen_images["lessons/06_algorithm/lesson.html"] >= 2
 
 
 def test_the_index_animation_is_a_decoded_gif(built, server, browser):
@@ -119,7 +121,7 @@ def test_the_index_animation_is_a_decoded_gif(built, server, browser):
 
 
 def test_mathematics_is_typeset_offline_and_the_pages_carry_the_course(built, server, browser):
-    browser.get(f"{server}/lessons/{EXECUTED}/lesson.html")
+    browser.get(f"{server}/lessons/04_friction/lesson.html")
     if built["mathjax"]:
         typeset = browser.execute_async_script(
             "const done = arguments[0]; const t0 = Date.now(); (function wait() {"
