@@ -7,6 +7,7 @@ import functools
 import os
 import shutil
 import subprocess
+import sys
 import xml.etree.ElementTree as ET
 import zlib
 
@@ -319,3 +320,13 @@ def test_ovito_opens_the_dump_with_its_properties_and_times(pile_run):
         same(p["Velocity"][...][:, :2], traj["v"][k])
         same(p["Angular Velocity"][...][:, 2], traj["omega"][k])
         assert data.attributes["Time"] == pytest.approx(traj["t"][k], rel=1e-15)
+
+
+def test_vtk_without_meshio_says_how_to_install_it_before_compiling(tmp_path, monkeypatch, capsys):
+    from demlab import cli
+    monkeypatch.setitem(sys.modules, "meshio", None)          # as if it were not installed
+    (tmp_path / "p.toml").write_text(pile(duration=0.01).to_toml_string())
+    assert cli.main(["run", str(tmp_path / "p.toml"), "--out", str(tmp_path / "out"), "--vtk", "--quiet"]) == 1
+    err = capsys.readouterr().err
+    assert "meshio" in err and "pip install 'demlab[vtk]'" in err
+    assert not (tmp_path / "out" / "summary.json").exists()
