@@ -169,28 +169,31 @@ def test_close_messages():
 
 # ---------------------------------------------------------------------- the runner, on a toy lesson
 TOY_CHECKS = '''
-import os, time
 from demlab.grading import Stage, Result, close
 def c_ok(ex): return close(ex.double(2.0), 4.0, rel=1e-9, what="double(2)")
-def c_hang(ex):
-    while True:
-        time.sleep(0.05)
+def c_hang(ex): return Result(ex.hang() == 1, "hang")
 def c_nan(ex): return Result(True, "looks fine", ex.nan())
 def c_raise(ex): return Result(ex.boom() == 1, "boom")
 def c_assert(ex):
     assert ex.double(1) == 3, "double(1) should be 3 in this toy"
     return Result(True)
-def c_crash(ex): os._exit(3)
+def c_crash(ex): return Result(ex.crash() == 1, "crash")
 STAGES = [Stage("ok", 2, c_ok), Stage("hang", 1, c_hang, time_limit=1.5), Stage("nan", 1, c_nan),
           Stage("raise", 1, c_raise), Stage("assert", 1, c_assert), Stage("crash", 1, c_crash)]
 '''
 TOY_EXERCISES = '''
+import os, time
 def double(x):
     return 2 * x
 def nan():
     return float("nan")
 def boom():
     return 1 / 0
+def hang():
+    while True:
+        time.sleep(0.05)
+def crash():
+    os._exit(3)
 '''
 
 
@@ -218,7 +221,7 @@ def test_failing_stages_score_zero_with_reason_and_the_others_run(toy, tmp_path,
     assert st["hang"]["seconds"] < 15           # killed at its limit, not left running
     assert st["nan"]["status"] == "fail" and "nan" in st["nan"]["message"]
     assert st["raise"]["status"] == "error" and "ZeroDivisionError" in st["raise"]["message"]
-    assert "exercises.py, line 7, in boom" in st["raise"]["message"]
+    assert "exercises.py, line 8, in boom" in st["raise"]["message"]
     assert st["assert"]["message"] == "double(1) should be 3 in this toy"
     assert st["crash"]["status"] == "crash" and "exit code 3" in st["crash"]["message"]
     assert all(s["points"] == 0 for n, s in st.items() if n != "ok")
@@ -280,7 +283,9 @@ def test_solutions_score_full_marks(lesson):
 @pytest.mark.slow
 @pytest.mark.parametrize("lesson", ALL)
 def test_untouched_stubs_score_zero_and_say_so(lesson):
-    lr = runner.grade_lessons(os.path.join(LESSONS, lesson), jobs=2)[0]
+    """The student's stub, graded by the instructor's checks."""
+    lr = runner.grade_lessons(os.path.join(SOLUTIONS, lesson), jobs=2,
+                              exercises=os.path.join(LESSONS, lesson, "exercises.py"))[0]
     assert lr.points == 0 and len(lr.stages) >= 2
     for s in lr.stages:
         assert s.status in ("unfinished", "fail", "error"), (s.name, s.status, s.message)

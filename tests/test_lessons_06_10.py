@@ -1,6 +1,6 @@
 """Lessons 6 to 10 (general algorithm, neighbours, initial states, compaction, granular scenes).
 
-Fast tests run the checks that need no engine in this process: the solutions pass them, every wrong
+Fast tests run the instructor's checks that need no engine in this process: the solutions pass them, every wrong
 answer fails exactly the stages its WRONG entry names among them, an untouched stub raises its hint,
 and lessons/ holds what `demlab make-student` generates. The slow tests go through the grader itself
 (one subprocess per stage, as `demlab grade` does): solutions at full marks, every wrong answer
@@ -10,9 +10,11 @@ import importlib.util
 import os
 import time
 
+import numpy as np
 import pytest
 
 from demlab.grading import Result, runner, student
+from demlab.grading.remote import LocalExercises
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SOLUTIONS = os.path.join(ROOT, "solutions")
@@ -51,10 +53,15 @@ def _stage(lesson, name):
     return {s.name: s for s in _module(lesson, "checks.py").STAGES}[name]
 
 
+def _run(stage, ex, seed=0):
+    """The stage's check on an imported module, in this process (cases drawn from `seed`)."""
+    return runner.run_check(stage, LocalExercises(ex), np.random.default_rng(seed))
+
+
 def _outcome(stage, ex):
-    """(ok, message) of one stage run in-process, as the worker scores it."""
+    """(ok, message) of one stage run in-process, as the grader scores it."""
     try:
-        res = stage.check(ex)
+        res = _run(stage, ex)
     except AssertionError as exc:
         return False, str(exc)
     assert isinstance(res, Result), f"{stage.name}: the check returned {res!r}, not a Result"
@@ -103,7 +110,7 @@ def test_wrong_answer_fails_exactly_its_engine_free_stages(lesson, wrong):
 def test_student_stub_raises_its_hint(lesson, stage):
     ex = _module(lesson, "exercises.py", root=LESSONS)
     with pytest.raises(NotImplementedError) as info:
-        _stage(lesson, stage).check(ex)
+        _run(_stage(lesson, stage), ex)
     assert str(info.value).strip(), "the stub should carry a hint"
 
 

@@ -1,8 +1,11 @@
-"""The course's checks, one module per lesson (checks_NN_topic.py): the stages, points and
-reference values that grade a lesson's exercises, and the plausible wrong answers each stage must
-catch (WRONG). They live here, once: `solutions/NN_topic/checks.py` and the student's
-`lessons/NN_topic/checks.py` only import them, so the instructor's and the student's graders
-cannot drift apart."""
+"""The course's experiments ("probes"), one module per lesson (probes_NN_topic.py).
+
+A probe runs in the grading sandbox next to a student's code: it builds a scene, runs demlab's
+engine with the student's piece (an integrator, a contact force, a cell search) and returns raw
+measurements: numbers and arrays. It holds no reference value and judges nothing: the instructor's
+checks (solutions/NN_topic/checks.py, never shipped to students) draw the cases, compute the
+references and give the verdict in the grader's own process.
+"""
 
 
 def disk_track(scene, law, steps: int, every: int):

@@ -2,6 +2,8 @@
 
     demlab grade PATH [--json FILE] [--jobs N] [--stage NAME ...]
     demlab grade --class SUBMISSIONS --lesson solutions/NN_topic --csv gradebook.csv [--jobs 2] [--json FILE]
+                 [--shard K/N]       only every N-th student from the K-th (a batch job array's task K)
+    demlab grade --merge SHARD.json [SHARD.json ...] --csv gradebook.csv [--json FILE]
 
 Exit code 0 only at full marks (for one lesson or all of them; for a class: every student).
 """
@@ -90,8 +92,13 @@ def grade_main(argv=None) -> int:
     ap.add_argument("--class", dest="klass", metavar="SUBMISSIONS",
                     help="a folder of submissions, one folder per student")
     ap.add_argument("--lesson", help="with --class: the lesson whose checks grade the submissions")
-    ap.add_argument("--csv", metavar="FILE", help="with --class: the gradebook to write")
+    ap.add_argument("--csv", metavar="FILE", help="with --class or --merge: the gradebook to write")
+    ap.add_argument("--shard", metavar="K/N", help="with --class: grade only shard K of N (sorted students, "
+                                                   "every N-th from the K-th); merge the shards' --json with --merge")
+    ap.add_argument("--merge", nargs="+", metavar="SHARD_JSON", help="merge the --json gradebooks of shards")
     args = ap.parse_args(argv)
+    if args.merge:
+        return _merge(args)
     if args.jobs < 1:
         raise SceneError(f"grade: --jobs = {args.jobs}; fix: 1 or more")
     if args.klass:
@@ -115,7 +122,8 @@ def _grade_class(args) -> int:
         print(f"  {student:20s} {stage:32s} {_fmt_pts(res.points)}/{_fmt_pts(res.max_points)} "
               f"{'PASS' if res.ok else res.status.upper()}", file=sys.stderr, flush=True)
 
-    infos, results = runner.grade_class(args.klass, args.lesson, jobs=args.jobs, on_done=progress)
+    infos, results = runner.grade_class(args.klass, args.lesson, jobs=args.jobs, on_done=progress,
+                                        shard=runner.parse_shard(args.shard))
     atomic_write_text(args.csv, gradebook_csv(infos, results))
     mx = sum(i.points for i in infos)
     for student, lr in results.items():
@@ -124,5 +132,42 @@ def _grade_class(args) -> int:
     print(f"gradebook written to {args.csv} ({len(results)} submissions)")
     if args.json:
         atomic_write_json(args.json, dict(format=FORMAT, lesson=os.path.basename(os.path.abspath(args.lesson)),
+                                          shard=args.shard or "1/1",
+                                          stages=[[i.name, i.points] for i in infos],
                                           students={s: (lr.as_dict() if lr else None) for s, lr in results.items()}))
+    return 0 if results and all(lr is not None and lr.points == mx for lr in results.values()) else 1
+
+
+def _merge(args) -> int:
+    """One gradebook from the --json gradebooks of the shards of one class."""
+    if not args.csv:
+        raise SceneError("grade --merge needs --csv gradebook.csv")
+    lesson, stages, students, shards = None, None, {}, []
+    for path in args.merge:
+        try:
+            with open(path) as f:
+                book = json.load(f)
+        except (OSError, ValueError) as exc:
+            raise SceneError(f"grade --merge: cannot read {path} ({exc}); fix: give the --json files of "
+                             f"`demlab grade --class ... --shard K/N`") from None
+        if book.get("format") != FORMAT or "students" not in book or "stages" not in book:
+            raise SceneError(f"grade --merge: {path} is not a class gradebook ({FORMAT} with students)")
+        if lesson is None:
+            lesson, stages = book["lesson"], book["stages"]
+        elif book["lesson"] != lesson or book["stages"] != stages:
+            raise SceneError(f"grade --merge: {path} grades {book['lesson']!r} with other stages than "
+                             f"{args.merge[0]} ({lesson!r}): merge the shards of one lesson only")
+        shards.append(book.get("shard", "1/1"))
+        for s, lr in book["students"].items():
+            if s in students:
+                raise SceneError(f"grade --merge: student {s!r} is in two shards (second: {path})")
+            students[s] = lr
+    infos = [runner.StageInfo(str(n), float(p)) for n, p in stages]
+    results = {s: (None if d is None else runner.LessonResult.from_dict(d)) for s, d in sorted(students.items())}
+    atomic_write_text(args.csv, gradebook_csv(infos, results))
+    if args.json:
+        atomic_write_json(args.json, dict(format=FORMAT, lesson=lesson, shard="1/1", stages=stages,
+                                          students={s: d for s, d in sorted(students.items())}))
+    print(f"gradebook written to {args.csv}: {len(results)} submissions from {len(shards)} shards ({', '.join(shards)})")
+    mx = sum(i.points for i in infos)
     return 0 if results and all(lr is not None and lr.points == mx for lr in results.values()) else 1

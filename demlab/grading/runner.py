@@ -1,26 +1,33 @@
-"""Grade lessons: every stage in its own subprocess, a time limit enforced by killing it.
+"""Grade submissions: the checks run here, the student's code in a sandboxed child (remote.py).
 
-A stage that raises, returns NaN, crashes the interpreter or runs past its limit scores 0 with
-the reason, and the other stages still run. Stages (of one lesson or of a whole class) run `jobs`
-at a time.
+A lesson's checks.py is imported by the grader (it is the instructor's code, or the public
+self-checks); the submission never is. For each submission, one child imports it and answers the
+stages one after the other (a stage that times out, crashes or errors gets the next stage a fresh
+child). Before any child starts, the source is screened (screen.py) when the lesson folder holds
+the instructor's solution: a refused submission scores 0 on every stage, with the reasons.
+
+Each stage's check is `check(ex, rng)` (or `check(ex)`): `ex` runs the student's functions in the
+child, `rng` is a numpy Generator seeded from the submission's name, the lesson and the stage (and
+DEMLAB_GRADE_SALT, the instructor's secret, when set), so that the cases differ per student.
 """
 from __future__ import annotations
 
-import json
+import hashlib
+import importlib.util
+import inspect
+import math
 import os
-import signal
-import subprocess
-import sys
-import tempfile
 import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field
 
-from ..errors import SceneError
+import numpy as np
 
-# limit on starting Python and importing the lesson's checks (numpy, Taichi); a stage's own
-# time_limit counts from then on (it includes importing the student's exercises.py)
-STARTUP_S = 60.0
+from ..errors import SceneError
+from . import screen, student
+from .remote import RemoteExercises, Sandbox, SandboxError, StudentError
+
+STATUSES = ("pass", "fail", "unfinished", "error", "timeout", "crash", "refused")
 
 
 @dataclass
@@ -28,7 +35,7 @@ class StageResult:
     name: str
     points: float
     max_points: float
-    status: str           # pass | fail | unfinished | error | timeout | crash
+    status: str           # one of STATUSES
     message: str
     seconds: float
 
@@ -57,12 +64,17 @@ class LessonResult:
                     max_points=self.max_points,
                     stages=[dict(asdict(s), ok=s.ok) for s in self.stages])
 
+    @classmethod
+    def from_dict(cls, d):
+        keys = ("name", "points", "max_points", "status", "message", "seconds")
+        return cls(d["lesson"], d["path"], d["exercises"], [StageResult(*(s[k] for k in keys)) for s in d["stages"]])
+
 
 @dataclass(frozen=True)
 class StageInfo:
+    """A stage's name and points, as a gradebook lists them."""
     name: str
     points: float
-    time_limit: float
 
 
 def is_lesson(path) -> bool:
@@ -84,147 +96,197 @@ def find_lessons(path) -> list[str]:
     return found
 
 
-def read_stages(checks_path) -> list[StageInfo]:
-    """The stage list of a checks.py, read in a subprocess (a lesson's imports stay out of the grader)."""
-    code = ("import json, sys; from demlab.grading.worker import load_module; "
-            "m = load_module('checks', sys.argv[1]); "
-            "print(json.dumps([[s.name, s.points, s.time_limit] for s in m.STAGES]))")
-    p = subprocess.run([sys.executable, "-c", code, checks_path], capture_output=True, text=True,
-                       timeout=120, env=_env(1))
-    if p.returncode != 0:
-        tail = p.stderr.strip().splitlines()[-1:] or ["(no message)"]
-        raise SceneError(f"grade: {checks_path} does not define STAGES: {tail[0]}; fix: "
-                         f"STAGES = [Stage(name, points, check), ...]")
-    lines = [ln for ln in p.stdout.splitlines() if ln.startswith("[")]
-    return [StageInfo(str(n), float(pt), float(tl)) for n, pt, tl in json.loads(lines[-1])]
+_LOADED: dict = {}
 
 
-def _env(threads: int) -> dict:
-    env = dict(os.environ)
-    env.setdefault("DEMLAB_PROGRESS", "0")
-    env["DEMLAB_THREADS"] = str(max(1, threads))
-    env["PYTHONDONTWRITEBYTECODE"] = "1"    # no __pycache__ in a student's folder
-    env.pop("MPLBACKEND", None)
-    env["MPLBACKEND"] = "Agg"
-    return env
-
-
-def run_stage(checks_path, exercises_path, stage: StageInfo, threads: int = 1) -> StageResult:
-    """One stage in a fresh interpreter; killed (with its children) past its time limit.
-
-    A crash or a Taichi-internal compile error is retried once: Taichi's offline cache of
-    compiled kernels is shared by every process of the user, and a kernel evicted by another
-    process while this one loads it fails the load (a second try compiles it afresh)."""
-    res = _run_stage_once(checks_path, exercises_path, stage, threads)
-    if res.status == "crash" or (res.status == "error" and res.message.startswith("Taichi")):
-        res = _run_stage_once(checks_path, exercises_path, stage, threads)
-    return res
-
-
-def _run_stage_once(checks_path, exercises_path, stage: StageInfo, threads: int = 1) -> StageResult:
-    t0 = time.perf_counter()
-    with tempfile.TemporaryDirectory(prefix="demlab-grade-") as tmp:
-        out = os.path.join(tmp, "result.json")
-        log = os.path.join(tmp, "log.txt")
-        with open(log, "w") as logf:
-            proc = subprocess.Popen(
-                [sys.executable, "-m", "demlab.grading.worker", os.path.abspath(checks_path),
-                 os.path.abspath(exercises_path), stage.name, out],
-                stdout=logf, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, env=_env(threads),
-                cwd=os.path.dirname(os.path.abspath(exercises_path)), start_new_session=True)
-            rc = _wait(proc, out + ".ready", stage.time_limit)
-            if rc is None:
-                if not os.path.exists(out + ".ready"):
-                    msg = (f"the grader could not even start this stage within {STARTUP_S:g} s (importing "
-                           f"checks.py): the machine is overloaded, or checks.py hangs")
-                else:
-                    msg = (f"ran past its time limit of {stage.time_limit:g} s and was stopped: an endless "
-                           f"loop, or far too many steps (a time step much too small?)")
-                return StageResult(stage.name, 0.0, stage.points, "timeout", msg, time.perf_counter() - t0)
-        seconds = time.perf_counter() - t0
-        if os.path.exists(out):
-            with open(out) as f:
-                r = json.load(f)
-            ok = bool(r.get("ok")) and r.get("status") == "pass"
-            return StageResult(stage.name, stage.points if ok else 0.0, stage.points, r.get("status", "error"),
-                               r.get("message", ""), seconds)
-        with open(log, errors="replace") as f:
-            lines = [ln for ln in f.read().strip().splitlines() if ln.strip()]
-        tail = lines[-1] if lines else "no output"
-        how = f"signal {-rc}" if rc < 0 else f"exit code {rc}"
-        return StageResult(stage.name, 0.0, stage.points, "crash",
-                           f"the Python process running this stage died ({how}) before reporting: {tail}", seconds)
-
-
-def _wait(proc, ready_path, time_limit):
-    """Exit code of proc, or None after killing it: STARTUP_S to get ready, then time_limit."""
-    deadline = time.monotonic() + STARTUP_S
-    started = False
-    while True:
+def load_checks(lesson_folder):
+    """The lesson's checks.py, imported in the grader (cached per path and modification time)."""
+    path = os.path.join(os.path.abspath(lesson_folder), "checks.py")
+    key = (path, os.path.getmtime(path))
+    if key not in _LOADED:
+        name = "demlab_checks_" + hashlib.sha1(path.encode()).hexdigest()[:12]
+        spec = importlib.util.spec_from_file_location(name, path)
+        mod = importlib.util.module_from_spec(spec)
         try:
-            return proc.wait(timeout=0.05)
-        except subprocess.TimeoutExpired:
-            pass
-        now = time.monotonic()
-        if not started and os.path.exists(ready_path):
-            started = True
-            deadline = now + time_limit
-        if now > deadline:
-            _kill(proc)
+            spec.loader.exec_module(mod)
+        except Exception as exc:
+            raise SceneError(f"grade: {path} does not import ({type(exc).__name__}: {exc}); fix the checks") from None
+        if not getattr(mod, "STAGES", None):
+            raise SceneError(f"grade: {path} does not define STAGES; fix: STAGES = [Stage(name, points, check), ...]")
+        _LOADED[key] = mod
+    return _LOADED[key]
+
+
+def stage_seed(lesson: str, stage: str, student: str) -> int:
+    salt = os.environ.get("DEMLAB_GRADE_SALT", "")
+    digest = hashlib.sha256(f"{salt}|{lesson}|{stage}|{student}".encode()).digest()
+    return int.from_bytes(digest[:8], "little")
+
+
+def _instructor_solution(lesson_folder) -> str | None:
+    """The lesson's solution (exercises.py with SOLUTION blocks), when this is an instructor folder."""
+    path = os.path.join(lesson_folder, "exercises.py")
+    if not os.path.isfile(path):
+        return None
+    with open(path, encoding="utf-8", errors="replace") as f:
+        if student.BEGIN not in f.read():
             return None
+    return path
 
 
-def _kill(proc):
+class _Grader:
+    """Grades one submission against one lesson, stage after stage, restarting the child as needed."""
+
+    def __init__(self, lesson_folder, exercises, student, threads=1, screened=True):
+        self.folder = os.path.abspath(lesson_folder)
+        self.lesson = os.path.basename(self.folder)
+        self.checks = load_checks(self.folder)
+        self.exercises = os.path.abspath(exercises)
+        self.student = student
+        self.threads = threads
+        solution = _instructor_solution(self.folder)
+        self.refusal = None
+        if solution and screened and not screen.is_trusted(self.exercises, self.folder):
+            with open(self.exercises, encoding="utf-8", errors="replace") as f:
+                problems = screen.screen(f.read(), solution)
+            if problems:
+                self.refusal = ("grading refused this exercises.py: " + "; ".join(problems[:5])
+                                + (f"; and {len(problems) - 5} more" if len(problems) > 5 else ""))
+        # the instructor's tree (solutions and their wrong answers) stays out of a child's reach
+        self.deny = [os.path.dirname(self.folder)] if solution else [self.folder]
+        self.sandbox = None
+        self.import_failure = None
+
+    def _ensure(self):
+        if self.sandbox is not None and self.sandbox.alive:
+            return self.sandbox
+        self.close()
+        box = Sandbox(self.exercises, probes=getattr(self.checks, "PROBES", None), deny_read=self.deny,
+                      threads=self.threads, limits=getattr(self.checks, "LIMITS", None))
+        box.start()
+        self.sandbox = box
+        return box
+
+    def close(self):
+        if self.sandbox is not None:
+            self.sandbox.close()
+            self.sandbox = None
+
+    def stage(self, st) -> StageResult:
+        t0 = time.perf_counter()
+
+        def result(status, message):
+            points = st.points if status == "pass" else 0.0
+            return StageResult(st.name, points, st.points, status, message, time.perf_counter() - t0)
+
+        if self.refusal:
+            return result("refused", self.refusal)
+        if self.import_failure:
+            return result(*self.import_failure)
+        try:
+            box = self._ensure()
+        except SandboxError as exc:
+            if exc.status.startswith("import-"):
+                status = exc.status[len("import-"):]
+                self.import_failure = ("unfinished" if status == "unfinished" else "error", exc.message)
+                return result(*self.import_failure)
+            return result(exc.status, exc.message)
+        ex = RemoteExercises(box, time.monotonic() + st.time_limit)
+        rng = np.random.default_rng(stage_seed(self.lesson, st.name, self.student))
+        try:
+            res = run_check(st, ex, rng)
+        except SandboxError as exc:
+            self.close()
+            if exc.status == "timeout":
+                return result("timeout", f"ran past its time limit of {st.time_limit:g} s and was stopped: an "
+                                         f"endless loop, or far too many steps (a time step much too small?)")
+            return result(exc.status, exc.message)
+        except StudentError as exc:
+            if exc.status not in ("unfinished", "fail"):
+                self.close()     # a Taichi error may leave the runtime unusable: a fresh child next
+            return result(exc.status, exc.message)
+        except AssertionError as exc:
+            return result("fail", str(exc) or "a check failed (no message)")
+        except Exception as exc:   # the check choked on what the student's code returned
+            return result("error", f"{type(exc).__name__} while checking what your code returned: {exc}")
+        from . import Result
+        if not isinstance(res, Result):
+            return result("error", f"the check returned {type(res).__name__}, not a Result (instructor: "
+                                   f"return Result(ok, message))")
+        note = self.sandbox.drain.note() if self.sandbox is not None else ""
+        if res.ok and res.value is not None and not math.isfinite(res.value):
+            return result("fail", f"returned {res.value} (not a finite number): {res.message}{note}")
+        return result("pass" if res.ok else "fail", res.message + note)
+
+
+def run_check(stage, ex, rng):
+    """stage.check(ex, rng), or stage.check(ex) for a check that draws no case."""
+    takes_rng = len(inspect.signature(stage.check).parameters) >= 2
+    return stage.check(ex, rng) if takes_rng else stage.check(ex)
+
+
+def grade_submission(lesson_folder, exercises, student=None, only_stages=None, threads=1,
+                     screened=True) -> list[StageResult]:
+    """Every stage (or those named) of one submission; a crashed stage is retried once in a fresh
+    child (Taichi's offline cache, shared by all processes, can fail a load that a second try
+    compiles afresh)."""
+    student = student or os.path.basename(os.path.dirname(os.path.abspath(exercises)))
+    grader = _Grader(lesson_folder, exercises, student, threads, screened)
+    out = []
     try:
-        os.killpg(proc.pid, signal.SIGKILL)
-    except (ProcessLookupError, PermissionError):
-        proc.kill()
-    proc.wait()
+        for st in grader.checks.STAGES:
+            if only_stages is not None and st.name not in only_stages:
+                continue
+            res = grader.stage(st)
+            if res.status == "crash":
+                grader.close()
+                res = grader.stage(st)
+            out.append(res)
+    finally:
+        grader.close()
+    return out
 
 
-def grade_tasks(tasks, jobs: int = 1, on_done=None):
-    """Run (key, checks_path, exercises_path, StageInfo) tasks, `jobs` at a time; {key: StageResult}."""
-    jobs = max(1, int(jobs))
-    threads = max(1, (os.cpu_count() or 1) // jobs)
-    results = {}
-
-    def one(task):
-        key, checks, exercises, info = task
-        res = run_stage(checks, exercises, info, threads)
-        if on_done is not None:
-            on_done(key, res)
-        return key, res
-
-    if jobs == 1:
-        for t in tasks:
-            k, r = one(t)
-            results[k] = r
-    else:
-        with ThreadPoolExecutor(max_workers=jobs) as pool:
-            for k, r in pool.map(one, tasks):
-                results[k] = r
-    return results
+def stage_names(lesson_folder) -> list:
+    """The lesson's Stage objects, in order."""
+    return list(load_checks(lesson_folder).STAGES)
 
 
-def grade_lessons(path, jobs: int = 1, exercises: str | None = None, only_stages=None) -> list[LessonResult]:
+def _run_parallel(fn, tasks, jobs):
+    if jobs <= 1 or len(tasks) <= 1:
+        return [fn(t) for t in tasks]
+    with ThreadPoolExecutor(max_workers=jobs) as pool:
+        return list(pool.map(fn, tasks))
+
+
+def grade_lessons(path, jobs: int = 1, exercises: str | None = None, only_stages=None,
+                  student=None) -> list[LessonResult]:
     """Grade the lesson at `path` (or every lesson below it) with the exercises.py next to each
-    checks.py, or `exercises` if given (one lesson only)."""
+    checks.py, or `exercises` if given (one lesson only). With jobs > 1 a lesson's stages are
+    shared among that many children."""
     lessons = find_lessons(path)
     if exercises is not None and len(lessons) != 1:
         raise SceneError("grade: an exercises file can only be given for one lesson folder")
-    tasks, out = [], []
-    for lesson in lessons:
-        checks = os.path.join(lesson, "checks.py")
-        ex = exercises or os.path.join(lesson, "exercises.py")
-        lr = LessonResult(os.path.basename(lesson), lesson, ex)
-        out.append(lr)
-        infos = read_stages(checks)
-        for info in infos:
-            if only_stages is None or info.name in only_stages:
-                tasks.append(((len(out) - 1, info.name), checks, ex, info))
-    results = grade_tasks(tasks, jobs)
-    for (k, name), *_ in tasks:
-        out[k].stages.append(results[(k, name)])
+    jobs = max(1, int(jobs))
+    threads = max(1, (os.cpu_count() or 1) // jobs)
+    out, tasks = [], []
+    for k, lesson in enumerate(lessons):
+        ex = os.path.abspath(exercises or os.path.join(lesson, "exercises.py"))
+        out.append(LessonResult(os.path.basename(lesson), lesson, ex))
+        names = [s.name for s in stage_names(lesson) if only_stages is None or s.name in only_stages]
+        groups = [names[g::jobs] for g in range(min(jobs, len(names)))] or [[]]
+        tasks += [(k, lesson, ex, set(g)) for g in groups if g]
+
+    def one(task):
+        k, lesson, ex, names = task
+        return k, grade_submission(lesson, ex, student=student, only_stages=names, threads=threads)
+
+    by_lesson = {}
+    for k, results in _run_parallel(one, tasks, jobs):
+        by_lesson.setdefault(k, []).extend(results)
+    for k, lr in enumerate(out):
+        order = {s.name: n for n, s in enumerate(stage_names(lr.path))}
+        lr.stages = sorted(by_lesson.get(k, []), key=lambda s: order[s.name])
     return out
 
 
@@ -237,28 +299,54 @@ def find_submission(folder, lesson_name) -> str | None:
     return None
 
 
-def grade_class(submissions, lesson, jobs: int = 2, on_done=None) -> tuple[list[StageInfo], dict]:
-    """Grade every sub-folder of `submissions` with the checks of `lesson` (one instructor lesson
-    folder); returns (stages, {student: LessonResult or None when no exercises.py was found})."""
-    if not is_lesson(lesson):
-        raise SceneError(f"grade --class: {lesson} has no checks.py; fix: --lesson solutions/NN_topic")
+def parse_shard(text: str | None) -> tuple[int, int]:
+    """'K/N' -> (K, N) with 1 <= K <= N (shard K of N); None -> (1, 1)."""
+    if text is None:
+        return 1, 1
+    try:
+        k, n = (int(v) for v in text.split("/"))
+    except ValueError:
+        raise SceneError(f"grade --shard {text!r}: give K/N, e.g. --shard 3/10 (shard 3 of 10)") from None
+    if not (1 <= k <= n):
+        raise SceneError(f"grade --shard {text!r}: need 1 <= K <= N")
+    return k, n
+
+
+def class_students(submissions, shard=(1, 1)) -> list[str]:
+    """The student folders of `submissions`, sorted; shard (K, N) keeps every N-th from the K-th."""
     if not os.path.isdir(submissions):
         raise SceneError(f"grade --class: {submissions} is not a folder of submissions (one folder per student)")
-    lesson = os.path.abspath(lesson)
-    name = os.path.basename(lesson)
-    checks = os.path.join(lesson, "checks.py")
-    infos = read_stages(checks)
     students = sorted(d for d in os.listdir(submissions) if os.path.isdir(os.path.join(submissions, d))
                       and not d.startswith("."))
-    out, tasks = {}, []
-    for s in students:
+    k, n = shard
+    return students[k - 1::n]
+
+
+def grade_class(submissions, lesson, jobs: int = 2, on_done=None, shard=(1, 1)):
+    """Grade every sub-folder of `submissions` (or this shard of them) with the checks of `lesson`
+    (one instructor lesson folder); returns (stages, {student: LessonResult or None when no
+    exercises.py was found}). One child per student at a time, `jobs` students at once."""
+    if not is_lesson(lesson):
+        raise SceneError(f"grade --class: {lesson} has no checks.py; fix: --lesson solutions/NN_topic")
+    lesson = os.path.abspath(lesson)
+    name = os.path.basename(lesson)
+    infos = stage_names(lesson)
+    jobs = max(1, int(jobs))
+    threads = max(1, (os.cpu_count() or 1) // jobs)
+    out, todo = {}, []
+    for s in class_students(submissions, shard):
         ex = find_submission(os.path.join(submissions, s), name)
-        if ex is None:
-            out[s] = None
-            continue
-        out[s] = LessonResult(name, lesson, ex)
-        tasks += [((s, i.name), checks, ex, i) for i in infos]
-    results = grade_tasks(tasks, jobs, on_done)
-    for (s, stage), *_ in tasks:
-        out[s].stages.append(results[(s, stage)])
+        out[s] = None if ex is None else LessonResult(name, lesson, os.path.abspath(ex))
+        if ex is not None:
+            todo.append(s)
+
+    def one(s):
+        results = grade_submission(lesson, out[s].exercises, student=s, threads=threads)
+        if on_done is not None:
+            for r in results:
+                on_done((s, r.name), r)
+        return s, results
+
+    for s, results in _run_parallel(one, todo, jobs):
+        out[s].stages = results
     return infos, out

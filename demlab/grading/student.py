@@ -7,7 +7,8 @@ For each solutions/NN_topic/:
   and `### END SOLUTION` becomes `raise NotImplementedError("hint")` at the marker's indentation;
   the hint is the `# HINT: ...` comment line just above BEGIN (which is dropped), or
   "write this function";
-- checks.py: copied unchanged;
+- checks.py (the instructor's checks: never shipped): replaced by the self-checks of public.py,
+  which name the graded definitions and the imports the grading screen allows;
 - lesson.ipynb (any .ipynb): solution blocks in code cells replaced the same way, every output
   and execution count cleared;
 - wrong/ (the instructor's wrong answers), caches and checkpoints: not copied.
@@ -104,7 +105,9 @@ def render_lesson(src_dir: str) -> dict[str, bytes]:
         path = os.path.join(src_dir, rel)
         where = os.path.join(os.path.basename(src_dir), rel)
         name = os.path.basename(rel)
-        if name.endswith(".py") and name != "checks.py":
+        if rel == "checks.py":
+            out[rel] = _self_checks(src_dir).encode("utf-8")
+        elif name.endswith(".py") and name != "checks.py":
             with open(path, encoding="utf-8") as f:
                 out[rel] = strip_solutions(f.read(), where).encode("utf-8")
         elif name.endswith(".ipynb"):
@@ -114,6 +117,13 @@ def render_lesson(src_dir: str) -> dict[str, bytes]:
             with open(path, "rb") as f:
                 out[rel] = f.read()
     return out
+
+
+def _self_checks(src_dir: str) -> str:
+    from . import public, screen
+    solution = os.path.join(src_dir, "exercises.py")
+    allowed = screen.allowed_imports(solution) - screen.HARMLESS
+    return public.self_check_source(screen.graded_definitions(solution), allowed, os.path.basename(src_dir))
 
 
 def solution_lessons(solutions: str, only=None) -> list[str]:

@@ -1,2 +1,136 @@
-"""Lesson 1's checks. They live once, in the package: demlab/course/checks_01_newton_leapfrog.py."""
-from demlab.course.checks_01_newton_leapfrog import *  # noqa: F401,F403
+"""Graded stages of lesson 1 (the instructor's checks: they run in the grader, the student's
+code in its sandbox; every case is drawn from the stage's seed). References: the exact solutions of free fall and of the harmonic
+oscillator, and the leapfrog's known order (2)."""
+import math
+
+import numpy as np
+
+from demlab.grading import Result, Stage, all_of, close
+
+PROBES = "demlab.course.probes_01_newton_leapfrog"
+
+G = 9.81
+
+
+def _free_fall_exact(x0, v0, g, t):
+    x = x0[None, :] + v0[None, :] * t[:, None]
+    x[:, 1] -= 0.5 * g * t ** 2
+    v = np.repeat(v0[None, :], len(t), 0)
+    v[:, 1] -= g * t
+    return x, v
+
+
+def check_free_fall(ex, rng):
+    x0 = np.array([rng.uniform(-2, 2), rng.uniform(5, 15)])
+    v0 = np.array([rng.uniform(-2, 2), rng.uniform(-1, 3)])
+    dt, n = rng.choice([0.02, 0.04, 0.05]), int(rng.integers(30, 50))
+    t, x, v = ex.leapfrog(x0, v0, lambda x: np.array([0.0, -G]), dt, n)
+    t, x, v = np.asarray(t, float), np.asarray(x, float), np.asarray(v, float)
+    if x.shape != (n + 1, 2) or v.shape != (n + 1, 2) or t.shape != (n + 1,):
+        return Result(False, f"leapfrog returned shapes t {t.shape}, x {x.shape}, v {v.shape}; expected "
+                             f"({n + 1},), ({n + 1}, 2), ({n + 1}, 2): one row per whole step, the initial state included")
+    xe, ve = _free_fall_exact(x0, v0, G, dt * np.arange(n + 1))
+    k = int(np.argmax(np.abs(x - xe).max(1)))
+    ex_ = float(np.abs(x - xe).max())
+    if not np.isfinite(x).all() or ex_ > 1e-9 * 30:
+        return Result(False, f"height at t = {k * dt:.2f} is {x[k, 1]:.6g}, exact {xe[k, 1]:.6g}: leapfrog is exact "
+                             f"in free fall (constant acceleration) when it starts with the half step "
+                             f"v_1/2 = v0 + a0 dt/2; did you start from v0, or drift before the first kick?")
+    ev = float(np.abs(v - ve).max())
+    if not np.isfinite(v).all() or ev > 1e-9 * 30:
+        k = int(np.argmax(np.abs(v - ve).max(1)))
+        return Result(False, f"vertical velocity at t = {k * dt:.2f} is {v[k, 1]:.6g}, exact {ve[k, 1]:.6g}: the "
+                             f"positions are right, so check the whole-step velocity v_k = v_(k-1/2) + a_k dt/2 "
+                             f"(not the half-step velocity itself)")
+    return Result(True, f"free fall exact at every whole step (largest error {max(ex_, ev):.1e})")
+
+
+def _oscillator_errors(ex, dts, omega, x0, periods=5.3):
+    """Errors after `periods` periods (the same phase whatever omega: the order is read at a point
+    where neither error crosses zero)."""
+    t_end = periods * 2 * math.pi / omega
+    ex_err, ev_err = [], []
+    for dt in dts:
+        n = int(round(t_end / dt))
+        t, x, v = ex.leapfrog(x0, 0.0, lambda x: -omega ** 2 * x, dt, n)
+        x, v = np.asarray(x, float).reshape(-1), np.asarray(v, float).reshape(-1)
+        ex_err.append(abs(x[-1] - x0 * math.cos(omega * n * dt)) / abs(x0))
+        ev_err.append(abs(v[-1] + x0 * omega * math.sin(omega * n * dt)) / (omega * abs(x0)))
+    return np.array(ex_err), np.array(ev_err)
+
+
+def check_spring_order(ex, rng):
+    omega = 2 * math.pi * rng.uniform(0.8, 1.2)
+    x0 = rng.uniform(0.5, 2.0)
+    period = 2 * math.pi / omega
+    dts = [period / 50, period / 100, period / 200]
+    ex_err, ev_err = _oscillator_errors(ex, dts, omega, x0)
+    if not (np.isfinite(ex_err).all() and np.isfinite(ev_err).all()):
+        return Result(False, f"the spring x'' = -omega^2 x gave a non-finite position or velocity", float("nan"))
+    px = math.log2(ex_err[1] / ex_err[2]) if ex_err[2] > 0 else float("inf")
+    pv = math.log2(ev_err[1] / ev_err[2]) if ev_err[2] > 0 else float("inf")
+    return all_of(
+        close(px, 2.0, abs_=0.15, what="observed order of the position error (dt = T/100 -> T/200)",
+              hint="leapfrog is second order: halving dt must divide the error by 4. Explicit Euler and "
+                   "a leapfrog without the half-step start are first order (error / 2)"),
+        close(pv, 2.0, abs_=0.15, what="observed order of the whole-step velocity error",
+              hint="the positions converge but the velocities do not: report v_k = v_(k-1/2) + a_k dt/2"),
+        close(ex_err[2], 0.0, abs_=5e-3, what="relative position error after 5.3 periods with dt = T/200",
+              hint="second order, but too large an error: is the kick a_k dt (a full step) and the start "
+                   "a half step?"))
+
+
+def _resting_spring_error(ex, omega, steps_per_period, periods=5.25):
+    """A disk resting on the floor oscillates on its contact spring without leaving it: the error
+    of its height after `periods` periods, over the amplitude."""
+    r, g = 0.5, 10.0
+    y_eq = r - g / omega ** 2
+    amp = 0.5 * g / omega ** 2
+    dt = 2 * math.pi / omega / steps_per_period
+    n = int(round(steps_per_period * periods))
+    y = ex.probe("resting_spring", r, g, omega, y_eq + amp, dt, n)
+    return abs(y - (y_eq + amp * math.cos(omega * n * dt))) / amp
+
+
+def check_engine_free_fall(ex, rng):
+    x0 = np.array([rng.uniform(-1, 1), rng.uniform(8, 12)])
+    v0 = np.array([rng.uniform(-2, 2), rng.uniform(0, 3)])
+    dt = 0.01
+    got_x, got_v = ex.probe("engine_free_fall", x0, v0, G, dt, 4, 50)
+    xe, ve = _free_fall_exact(x0, v0, G, dt * 50 * np.arange(1, 5))
+    err = max(float(np.abs(np.asarray(got_x) - xe).max()), float(np.abs(np.asarray(got_v) - ve).max()))
+    if not math.isfinite(err) or err > 1e-9 * 20:
+        return Result(False, f"after 200 steps of free fall the grain is at {got_x[-1][1]:.6g} (exact {xe[-1][1]:.6g}) "
+                             f"with vertical velocity {got_v[-1][1]:.6g} (exact {ve[-1][1]:.6g}): in drift, move by "
+                             f"v dt with the half-step velocity; in kick, add acc dt to it", float(err))
+    return Result(True, f"the engine with your integrator is exact in free fall (error {err:.1e})", err)
+
+
+def check_engine_spring(ex, rng):
+    omega = rng.uniform(30.0, 50.0)
+    e1, e2 = _resting_spring_error(ex, omega, 20), _resting_spring_error(ex, omega, 40)
+    if not (math.isfinite(e1) and math.isfinite(e2)):
+        return Result(False, "the grain resting on its contact spring ended at a non-finite position", float("nan"))
+    p = math.log2(e1 / e2) if e2 > 0 else float("inf")
+    return all_of(
+        close(p, 2.0, abs_=0.2, what="observed order (dt = T/20 -> T/40) of a grain oscillating on its contact",
+              hint="halving dt must divide the error by 4 with leapfrog: is dx the half-step velocity times dt, "
+                   "and does kick add a full acc dt?"),
+        close(e2, 0.0, abs_=0.05, what="error / amplitude after 5.25 periods at dt = T/40",
+              hint="is the grain moved once per step, by e.dx[i] = v dt?"))
+
+
+STAGES = [
+    Stage("free fall", 2, check_free_fall, time_limit=30),
+    Stage("spring: second order", 3, check_spring_order, time_limit=30),
+    Stage("engine: free fall", 2, check_engine_free_fall, time_limit=90),
+    Stage("engine: spring", 3, check_engine_spring, time_limit=90),
+]
+
+WRONG = {
+    "no_half_step.py": ["free fall", "spring: second order"],
+    "half_step_velocity.py": ["free fall", "spring: second order"],
+    # with the half-step start, Euler's update is exact in free fall: only the spring shows it is first order
+    "engine_euler.py": ["engine: spring"],
+    "engine_drift_estimate.py": ["engine: free fall", "engine: spring"],
+}

@@ -1,2 +1,110 @@
-"""Lesson 2's checks. They live once, in the package: demlab/course/checks_02_normal_contact.py."""
-from demlab.course.checks_02_normal_contact import *  # noqa: F401,F403
+"""Graded stages of lesson 2. References: the linear spring-dashpot's analytic restitution
+e = exp(-pi zeta / sqrt(1 - zeta^2)), contact duration t_c = pi / (omega_0 sqrt(1 - zeta^2)) and
+the elastic overlap delta_max = v sqrt(m*/k_n) (DESIGN.md, "Reference results")."""
+import math
+
+import numpy as np
+
+from demlab.grading import Result, Stage, all_of, close
+
+PROBES = "demlab.course.probes_02_normal_contact"
+
+R = 0.5
+M = math.pi * R ** 2          # areal mass of the test disk (density 1)
+KN = 1.0e4
+
+
+def _zeta(e):
+    le = math.log(e)
+    return -le / math.sqrt(math.pi ** 2 + le ** 2)
+
+
+def _t_contact(kn, m, zeta):
+    return math.pi / (math.sqrt(kn / m) * math.sqrt(1.0 - zeta ** 2))
+
+
+def impact(ex, kn, gamma_n, v0=1.0, steps_per_contact=200):
+    """A disk thrown at a wall with the student's normal force (probe "impact"). Returns (e, t_c,
+    max overlap / d) read from its trajectory (crossing times interpolated between steps)."""
+    dt = _t_contact(kn, M, 0.0) / steps_per_contact
+    ys, vs = ex.probe("impact", kn, gamma_n, R, v0, dt, 6 * steps_per_contact)
+    g = np.asarray(ys, float) - R
+    vs = np.asarray(vs, float)
+    inside = np.flatnonzero(g < 0)
+    if not len(inside) or not np.isfinite(g).all() or len(g) != len(vs) or len(g) < 3:
+        return float("nan"), float("nan"), float("nan")
+    a, b = inside[0], inside[-1]
+    if b == len(g) - 1:        # never left the wall
+        return 0.0, float("inf"), float(-g.min() / (2 * R))
+    t_in = (a - 1 + g[a - 1] / (g[a - 1] - g[a])) * dt
+    t_out = (b + g[b] / (g[b] - g[b + 1])) * dt
+    return vs[-1] / v0, t_out - t_in, float(-g.min() / (2 * R))
+
+
+def check_damping_ratio(ex, rng):
+    out = []
+    for e in (rng.uniform(0.05, 0.2), rng.uniform(0.3, 0.7), rng.uniform(0.8, 0.97)):
+        out.append(close(ex.damping_ratio(e), _zeta(e), rel=1e-6, what=f"damping_ratio({e:.4g})",
+                         hint="invert e = exp(-pi zeta / sqrt(1 - zeta^2)): zeta = -ln e / sqrt(pi^2 + ln^2 e)"))
+    out.append(close(ex.damping_ratio(1.0), 0.0, abs_=1e-12, what="damping_ratio(1.0)",
+                     hint="an elastic contact (e = 1) has no dashpot"))
+    m, kn, e = rng.uniform(0.1, 1.0), rng.uniform(1e4, 1e6), rng.uniform(0.2, 0.8)
+    out.append(close(ex.dashpot_coefficient(e, m, kn), 2 * _zeta(e) * math.sqrt(m * kn), rel=1e-6,
+                     what=f"dashpot_coefficient(e={e:.4g}, m*={m:.4g}, kn={kn:.4g})",
+                     hint="gamma_n = 2 zeta sqrt(m* kn): zeta is gamma_n over the critical damping 2 sqrt(m* kn)"))
+    return all_of(*out)
+
+
+def check_restitution(ex, rng):
+    out = []
+    for e in (rng.uniform(0.4, 0.6), rng.uniform(0.8, 0.95)):
+        gamma = 2 * _zeta(e) * math.sqrt(M * KN)
+        e_meas, _, _ = impact(ex, KN, gamma)
+        out.append(close(e_meas, e, abs_=0.01, what=f"restitution measured with gamma_n for e = {e:.3f}:",
+                         hint="is the dashpot force opposing the relative velocity (F_n = -kn delta_n - "
+                              "gamma_n d(delta_n)/dt)? is the spring force pushing the grains apart?"))
+    return all_of(*out)
+
+
+def check_contact_duration(ex, rng):
+    out = []
+    for kn, m, zeta in ((rng.uniform(5e3, 2e4), M, 0.0), (rng.uniform(5e3, 2e4), rng.uniform(0.2, 2), rng.uniform(0.2, 0.5)),
+                        (rng.uniform(1e5, 4e5), rng.uniform(0.005, 0.02), rng.uniform(0.6, 0.8))):
+        out.append(close(ex.contact_duration(kn, m, zeta), _t_contact(kn, m, zeta), rel=1e-6,
+                         what=f"contact_duration(kn={kn:.4g}, m*={m:.4g}, zeta={zeta:.3g})",
+                         hint="half a period of the damped oscillator: pi / (omega_0 sqrt(1 - zeta^2))"))
+    e = rng.uniform(0.2, 0.4)
+    zeta = _zeta(e)
+    _, tc, _ = impact(ex, KN, 2 * zeta * math.sqrt(M * KN))
+    out.append(close(tc, _t_contact(KN, M, zeta), rel=0.01, what=f"contact duration measured at e = {e:.3f}",
+                     unit="s", hint="the spring term sets the duration: is it -kn delta_n, with delta_n < 0 "
+                                    "in contact?"))
+    return all_of(*out)
+
+
+def check_overlap(ex, rng):
+    v, d, frac = rng.uniform(1.0, 3.0), 2 * R, rng.uniform(0.005, 0.02)
+    kn_ref = M * (v / (frac * d)) ** 2
+    kn = ex.stiffness_for_overlap(v, M, d, frac)
+    r1 = close(kn, kn_ref, rel=1e-6, what=f"stiffness_for_overlap(v={v:.4g}, m*={M:.4g}, d={d:g}, fraction={frac:.4g})",
+               hint="elastic energy at the deepest point equals the kinetic energy: kn delta_max^2 = m* v^2")
+    if not r1.ok:
+        return r1
+    _, _, ov = impact(ex, float(kn), 0.0, v0=v)
+    return all_of(r1, close(ov, frac, abs_=0.03 * frac, what="largest overlap / diameter in an elastic impact",
+                            hint="the overlap is set by the spring alone (kn delta_n)"))
+
+
+STAGES = [
+    Stage("damping ratio", 2, check_damping_ratio, time_limit=30),
+    Stage("restitution", 3, check_restitution, time_limit=90),
+    Stage("contact duration", 2, check_contact_duration, time_limit=90),
+    Stage("overlap against diameter", 2, check_overlap, time_limit=90),
+]
+
+WRONG = {
+    "dashpot_sign.py": ["restitution"],
+    "zeta_without_pi.py": ["damping ratio"],
+    "duration_undamped.py": ["contact duration"],
+    "overlap_linear.py": ["overlap against diameter"],
+}

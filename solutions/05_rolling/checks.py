@@ -1,2 +1,92 @@
-"""Lesson 5's checks. They live once, in the package: demlab/course/checks_05_rolling.py."""
-from demlab.course.checks_05_rolling import *  # noqa: F401,F403
+"""Graded stages of lesson 5. References: the rigid disk on an incline (rolls when
+mu >= tan θ / 3 with a = 2/3 g sin θ, DESIGN.md "Reference results"), with a rolling-resistance
+moment mu_roll r N: a = 2/3 g (sin θ - mu_roll cos θ), and on flat ground a constant
+deceleration 2/3 mu_roll g, stopping distance 3 v0^2 / (4 mu_roll g)."""
+import math
+
+import numpy as np
+
+from demlab.grading import Result, Stage, all_of, close
+
+PROBES = "demlab.course.probes_05_rolling"
+
+G = 9.81
+R = 0.5
+KN = 1.0e5
+
+
+def _incline_reference(theta, mu, r):
+    if mu >= math.tan(theta) / 3:
+        a = 2 / 3 * G * math.sin(theta)
+        return a, a / r, True
+    return G * (math.sin(theta) - mu * math.cos(theta)), 2 * mu * G * math.cos(theta) / r, False
+
+
+def check_regime(ex):
+    out = []
+    for deg, mu in ((20.0, 0.5), (30.0, 0.3), (40.0, 0.1), (60.0, 0.4)):
+        th = math.radians(deg)
+        a, alpha, rolls = ex.incline_motion(th, mu, R, G)
+        a_ref, al_ref, rolls_ref = _incline_reference(th, mu, R)
+        if bool(rolls) != rolls_ref:
+            return Result(False, f"incline_motion({deg}°, mu={mu}) says rolls={bool(rolls)}, expected {rolls_ref}: "
+                                 f"rolling without sliding needs a friction force (1/3) m g sin(theta), so it "
+                                 f"rolls when mu >= tan(theta)/3")
+        out.append(close(a, a_ref, rel=1e-6, what=f"incline_motion({deg}°, mu={mu}): a",
+                         hint="rolling: a = (2/3) g sin(theta); sliding: a = g (sin(theta) - mu cos(theta))"))
+        out.append(close(alpha, al_ref, rel=1e-6, what=f"incline_motion({deg}°, mu={mu}): alpha",
+                         hint="rolling: alpha = a / r; sliding: alpha = 2 mu g cos(theta) / r"))
+    return all_of(*out)
+
+
+def _disk(ex, gravity, x0, v0, omega0, mu_roll, dt, steps, every=None):
+    return np.asarray(ex.probe("rolling_disk", R, KN, gravity, x0, v0, omega0, mu_roll, dt, steps, every or steps),
+                      float)
+
+
+def check_incline(ex):
+    theta, mu_roll = math.radians(20.0), 0.05
+    m = math.pi * R ** 2
+    gvec = (G * math.sin(theta), -G * math.cos(theta))      # a floor with gravity tilted: the slope
+    tr = _disk(ex, gvec, (0.0, R - m * G * math.cos(theta) / KN), (0.0, 0.0), 0.0, mu_roll, 2e-4, 2500, 250)
+    t, vx, om = tr[:, 0], tr[:, 3], tr[:, 5]
+    a_meas = (vx[-1] - vx[0]) / (t[-1] - t[0])
+    slip = abs(vx[-1] + om[-1] * R)
+    a_ref = 2 / 3 * G * (math.sin(theta) - mu_roll * math.cos(theta))
+    return all_of(
+        close(a_meas, a_ref, rel=0.015, what="acceleration of the disk rolling down a 20° slope with mu_roll = 0.05",
+              hint=f"(2/3) g sin(theta) = {2 / 3 * G * math.sin(theta):.4g} without rolling resistance; the moment "
+                   f"must oppose the rotation and be capped at mu_roll r_eff F_n"),
+        close(slip, 0.0, abs_=0.03 * abs(vx[-1]) + 1e-6, what="sliding speed of the contact point |v + omega r|",
+              hint="it should roll without sliding (mu = 0.5 > tan(theta)/3); the contact point only vibrates "
+                   "on the undamped tangential spring"))
+
+
+def check_stopping(ex):
+    v0, mu_roll = 1.0, 0.1
+    d_ref = 3 * v0 ** 2 / (4 * mu_roll * G)
+    r0 = close(ex.stopping_distance(v0, mu_roll, G), d_ref, rel=1e-6, what="stopping_distance(v0=1, mu_roll=0.1)",
+               hint="the disk's rotation must be slowed too: with I = m r^2/2, a = -(2/3) mu_roll g, not -mu_roll g")
+    if not r0.ok:
+        return r0
+    m = math.pi * R ** 2
+    t_stop = v0 / (2 / 3 * mu_roll * G)
+    tr = _disk(ex, (0.0, -G), (0.0, R - m * G / KN), (v0, 0.0), -v0 / R, mu_roll, 2e-4,
+               int(1.3 * t_stop / 2e-4) // 100 * 100, 100)
+    x_end = tr[-1, 1]
+    return all_of(r0, close(x_end, d_ref, rel=0.03, what="distance travelled by the rolling disk before it stops",
+                            unit="m", hint="the rolling moment must oppose the relative rotation (M_r = -k_r theta_r) "
+                                           "and stay at mu_roll r_eff F_n while the disk rolls"))
+
+
+STAGES = [
+    Stage("rolling or sliding", 2, check_regime, time_limit=30),
+    Stage("rolling down an incline", 3, check_incline, time_limit=120),
+    Stage("rolling resistance stops a disk", 3, check_stopping, time_limit=120),
+]
+
+WRONG = {
+    "no_third.py": ["rolling or sliding"],
+    "no_rolling_cap.py": ["rolling down an incline", "rolling resistance stops a disk"],
+    "stopping_no_inertia.py": ["rolling resistance stops a disk"],
+}

@@ -1,2 +1,196 @@
-"""Lesson 7's checks. They live once, in the package: demlab/course/checks_07_neighbours.py."""
-from demlab.course.checks_07_neighbours import *  # noqa: F401,F403
+"""Checks for lesson 7. Reference neighbour lists come from scipy's k-d tree (cKDTree), an
+independent implementation; the engine stage compares a run driven by the student's cell search
+with the same run on demlab's all-pairs (brute) search, and the final contacts with the k-d tree."""
+import math
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from demlab.grading import Result, Stage, grader_engine
+
+PROBES = "demlab.course.probes_07_neighbours"
+
+
+def reference_pairs(x, r, skin):
+    """Pairs with |x_j - x_i| < r_i + r_j + skin, from a k-d tree query at the largest cut-off."""
+    cand = cKDTree(x).query_pairs(2.0 * r.max() + skin, output_type="ndarray")
+    if len(cand) == 0:
+        return np.zeros((0, 2), np.int64)
+    i, j = cand.min(axis=1), cand.max(axis=1)
+    d = np.linalg.norm(x[j] - x[i], axis=1)
+    keep = d < r[i] + r[j] + skin
+    p = np.stack([i[keep], j[keep]], axis=1)
+    return p[np.lexsort((p[:, 1], p[:, 0]))]
+
+
+def _cases():
+    """(label, x, r, skin): polydisperse and dilute, dense and equal, negative coordinates."""
+    rng = np.random.default_rng(11)
+    out = []
+    n = 600
+    out.append(("600 grains, radii 0.2 to 1.0, box [-20, 20]^2", rng.uniform(-20, 20, (n, 2)),
+                rng.uniform(0.2, 1.0, n), 0.1))
+    # a jittered triangular lattice: every grain has 6 neighbours at about one diameter
+    k = 20
+    a, b = np.meshgrid(np.arange(k), np.arange(k))
+    x = np.stack([a.ravel() + 0.5 * (b.ravel() % 2), b.ravel() * math.sqrt(3) / 2], 1) * 1.0
+    x = x + rng.uniform(-0.02, 0.02, x.shape) + np.array([-7.3, 3.1])
+    out.append(("a jittered triangular lattice of 400 equal grains (radius 0.5)", x, np.full(len(x), 0.5), 0.05))
+    # a few big grains among many small ones: a cell must fit the largest diameter
+    r = np.where(rng.random(500) < 0.05, 2.0, 0.3)
+    out.append(("500 grains, 5% of radius 2 among radius 0.3", rng.uniform(-15, 15, (500, 2)), r, 0.2))
+    return out
+
+
+def _compare(fn_name, fn, hint_missing, cells):
+    for label, x, r, skin in _cases():
+        got = fn(x.copy(), r.copy(), skin)
+        got = np.asarray(got)
+        if got.ndim != 2 or (len(got) and got.shape[1] != 2):
+            raise AssertionError(f"{fn_name} returned shape {got.shape}, expected (m, 2): use sorted_pairs(i, j)")
+        got = got.astype(np.int64).reshape(-1, 2)
+        ref = reference_pairs(x, r, skin)
+        if len(got) and np.any(got[:, 0] >= got[:, 1]):
+            return Result(False, f"{label}: {fn_name} returned a pair with i >= j: list each pair once, i < j "
+                                 f"(sorted_pairs does it)")
+        gs = {tuple(p) for p in got.tolist()}
+        if len(gs) != len(got):
+            return Result(False, f"{label}: {fn_name} lists {len(got) - len(gs)} pair(s) twice")
+        rs = {tuple(p) for p in ref.tolist()}
+        missing, extra = sorted(rs - gs), sorted(gs - rs)
+        if missing:
+            i, j = missing[0]
+            h = 2 * r.max() + skin
+            ci, cj = np.floor(x[i] / h).astype(int), np.floor(x[j] / h).astype(int)
+            gap = np.linalg.norm(x[j] - x[i]) - r[i] - r[j]
+            where = f"; cells {ci.tolist()} and {cj.tolist()} for h = 2 r_max + skin" if cells else ""
+            return Result(False, f"{label}: {fn_name} missed {len(missing)} of {len(ref)} pairs, e.g. ({i}, {j}) "
+                                 f"with gap {gap:.3f} < skin {skin} (radii {r[i]:.2g} and {r[j]:.2g}{where}): "
+                                 f"{hint_missing}")
+        if extra:
+            i, j = extra[0]
+            gap = np.linalg.norm(x[j] - x[i]) - r[i] - r[j]
+            return Result(False, f"{label}: {fn_name} lists {len(extra)} pair(s) that are not neighbours, e.g. "
+                                 f"({i}, {j}) with gap {gap:.3f} >= skin {skin}: is the distance test the last step?")
+        if len(got) and np.any(np.diff(got[:, 0] * (len(r) + 1) + got[:, 1]) < 0):
+            return Result(False, f"{label}: the pairs are right but not sorted by (i, j): use sorted_pairs")
+    return Result(True, f"{fn_name} finds the same pairs as a k-d tree in {len(_cases())} packings")
+
+
+def check_grid(ex):
+    return _compare("grid_pairs", ex.grid_pairs,
+                    "are the 8 cells around a grain's cell all visited, diagonals too, and is the cell side "
+                    "the largest diameter plus the skin?", cells=True)
+
+
+def check_sap(ex):
+    return _compare("sweep_and_prune", ex.sweep_and_prune,
+                    "does each interval reach r + skin/2 on both sides, so that two intervals overlap "
+                    "whenever the gap is below the skin?", cells=False)
+
+
+def _settling_pile(rng):
+    from demlab.packing import pack
+    p = pack("random", n=250, radius=[0.35, 0.65], box=[0, 0, 16, 40], seed=int(rng.integers(1 << 30)))
+    return p.x, p.r
+
+
+def _reference_run(x, r, steps):
+    """The same pile on demlab's all-pairs search, in the grader."""
+    from demlab import Contact, Run, Scene, Simulation, Wall
+    walls = [Wall.line((0, 0), (0, 1)), Wall.line((0, 0), (1, 0)), Wall.line((16, 0), (-1, 0))]
+    scene = Scene(x=x, r=r, contact=Contact(kn=1.0e4, restitution=0.3), walls=walls,
+                  run=Run(gravity=(0.0, -10.0), dt=2.0e-3, neighbor_every=10))
+    with grader_engine(), Simulation(scene, broadphase="brute") as sim:
+        sim.step(steps)
+        return sim.state()["x"]
+
+
+def _cell_diagnosis(xi, xj, h):
+    """Why a touching pair can be missed, from the cells of side h = 2 r_max + skin."""
+    ci, cj = np.floor(xi / h).astype(int), np.floor(xj / h).astype(int)
+    d = np.abs(ci - cj)
+    if d.max() >= 2:
+        return (f"with cells of side 2 r_max + skin = {h:.3g} they sit {d.max()} cells apart, so your cells "
+                f"must be smaller than that: is the cell side the largest diameter plus the skin?")
+    if d.min() == 1:
+        return f"their cells {ci.tolist()} and {cj.tolist()} are diagonal neighbours: are the diagonal cells visited?"
+    if d.max() == 1:
+        return f"their cells {ci.tolist()} and {cj.tolist()} are side by side: are the 8 cells around a grain's cell visited?"
+    return "they share a cell: is every grain j > i of the same cell kept?"
+
+
+def check_engine_grid(ex, rng):
+    x, r = _settling_pile(rng)
+    steps = 1500
+    try:
+        got, pairs, skin = ex.probe("settling_pile", x, r, 16.0, steps, 2.0e-3, 10)
+    except RuntimeError as exc:
+        return Result(False, f"with your GridSearch the settling pile blew up ({exc}). A contact that is never "
+                             f"listed lets two grains sink into each other: are all 9 cells (the diagonal ones "
+                             f"too) visited, is the cell side 2 r_max + skin, and every grain j > i of each cell kept?")
+    got = np.asarray(got, float)
+    if got.shape != x.shape or not np.all(np.isfinite(got)):
+        return Result(False, "the run with your GridSearch produced NaN positions: does visit write only "
+                             "cnt pairs from slot base?")
+    listed = {tuple(p) for p in np.asarray(pairs).reshape(-1, 2).tolist()}
+    touching = reference_pairs(got, r, 0.0)
+    missed = [tuple(p) for p in touching.tolist() if tuple(p) not in listed]
+    if missed:
+        i, j = missed[0]
+        return Result(False, f"after {steps} steps of a pile settling, grains {i} and {j} overlap by "
+                             f"{r[i] + r[j] - np.linalg.norm(got[j] - got[i]):.3g} but your search never listed "
+                             f"them ({len(missed)} such pairs); "
+                             f"{_cell_diagnosis(got[i], got[j], 2 * r.max() + float(skin))}")
+    ref = _reference_run(x, r, steps)
+    err = float(np.abs(got - ref).max())
+    if err > 1e-9:
+        return Result(False, f"the run with your GridSearch drifts from the all-pairs run by {err:.3g} after "
+                             f"{steps} steps: a pair is missed at some rebuild (one within the skin but not yet "
+                             f"touching: is the cell side 2 r_max + skin?), or listed twice")
+    return Result(True, f"{steps} steps with your cell search: the same trajectory as the all-pairs search "
+                        f"(to {err:.1e}), {len(listed)} contacts all listed")
+
+
+def check_interval(ex):
+    cases = [(1.0, 1e-3, 0.1), (2.5, 4e-4, 0.05), (0.3, 1e-3, 0.2), (10.0, 1e-5, 0.01)]
+    for v, dt, skin in cases:
+        want = math.floor(skin / (2 * v * dt) + 1e-9)
+        got = ex.safe_rebuild_interval(v, dt, skin)
+        if not isinstance(got, (int, np.integer)) or isinstance(got, bool):
+            return Result(False, f"safe_rebuild_interval({v}, {dt}, {skin}) returned {got!r}: a number of steps, "
+                                 f"a whole number (math.floor)")
+        if got != want:
+            hint = ("two grains approach each other, both moving at v_max: the gap closes by 2 v_max dt per step"
+                    if got == math.floor(skin / (v * dt) + 1e-9) else
+                    "n_v steps later the gap may have closed by 2 v_max dt n_v, which must stay below the skin")
+            return Result(False, f"v_max = {v}, dt = {dt}, skin = {skin}: n_v = {got}, expected {want}: {hint}")
+        # the worst case, head on: gap just above the skin at a rebuild, both grains closing at v_max
+        gap_after = skin * (1 + 1e-9) - 2 * v * dt * got
+        if gap_after <= 0:
+            return Result(False, f"with n_v = {got} two grains closing head on touch before the next update")
+    try:
+        got = ex.safe_rebuild_interval(1.0, 1e-3, 1e-3)
+    except ValueError:
+        return Result(True, "n_v = skin / (2 v_max dt), rounded down; an impossible request is refused")
+    return Result(False, f"skin = 0.001 with v_max dt = 0.001: even one step can close a gap of 0.002 > skin, "
+                         f"yet safe_rebuild_interval returned {got!r}: raise ValueError saying what to change")
+
+
+STAGES = [
+    Stage("grid cells", 3, check_grid, time_limit=60,
+          description="grid_pairs: the partition method gives the same pairs as a k-d tree"),
+    Stage("sweep and prune", 2, check_sap, time_limit=60,
+          description="sweep_and_prune: intervals on x, then y, then the distance"),
+    Stage("engine grid search", 3, check_engine_grid, time_limit=240,
+          description="GridSearch.visit drives demlab's engine: the same run as the all-pairs search"),
+    Stage("choice of n_v", 2, check_interval, time_limit=30,
+          description="safe_rebuild_interval: the largest n_v that misses no contact"),
+]
+
+WRONG = {
+    "no_diagonal.py": ["grid cells", "engine grid search"],
+    "mean_cell.py": ["grid cells"],
+    "sap_no_skin.py": ["sweep and prune"],
+    "one_grain_moves.py": ["choice of n_v"],
+}

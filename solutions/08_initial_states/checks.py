@@ -1,2 +1,213 @@
-"""Lesson 8's checks. They live once, in the package: demlab/course/checks_08_initial_states.py."""
-from demlab.course.checks_08_initial_states import *  # noqa: F401,F403
+"""Checks for lesson 8. References: the lattice geometry (pitch, 6 touching neighbours), published
+packing fractions (hexagonal pi / (2 sqrt 3) = 0.9069; random sequential addition of equal disks
+saturates at 0.547, approached as t^(-1/2): Feder 1980, Hinrichsen, Feder and Jossang 1986), the
+definition of random sequential addition checked attempt by attempt with a periodic k-d tree, and
+closed-form landing heights."""
+import math
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from demlab.grading import Result, Stage
+
+HEX = math.pi / (2.0 * math.sqrt(3.0))
+RSA_SATURATION = 0.547
+
+
+def _overlaps(x, r, tol=1e-9):
+    """(i, j, overlap) of the worst overlapping pair, or None (k-d tree)."""
+    pairs = cKDTree(x).query_pairs(2.0 * r.max(), output_type="ndarray")
+    if len(pairs) == 0:
+        return None
+    i, j = pairs[:, 0], pairs[:, 1]
+    ov = r[i] + r[j] - np.linalg.norm(x[j] - x[i], axis=1)
+    k = int(np.argmax(ov))
+    return (int(i[k]), int(j[k]), float(ov[k])) if ov[k] > tol else None
+
+
+def _inside(x, r, box, tol=1e-9):
+    x0, y0, x1, y1 = box
+    out = (x[:, 0] - r < x0 - tol) | (x[:, 0] + r > x1 + tol) | (x[:, 1] - r < y0 - tol) | (x[:, 1] + r > y1 + tol)
+    return np.nonzero(out)[0]
+
+
+def _array(x, n=None, what="x"):
+    x = np.asarray(x, float)
+    if x.ndim != 2 or x.shape[1] != 2 or (n is not None and len(x) != n):
+        raise AssertionError(f"{what} has shape {x.shape}, expected ({n if n is not None else 'n'}, 2)")
+    if not np.all(np.isfinite(x)):
+        raise AssertionError(f"{what} holds NaN or inf")
+    return x
+
+
+def check_grid(ex):
+    rng = np.random.default_rng(2)
+    r = rng.uniform(0.2, 0.5, 150)
+    box = (0.0, 0.0, 14.0, 12.0)
+    x = _array(ex.grid_packing(r, box), len(r))
+    bad = _overlaps(x, r)
+    if bad:
+        i, j, ov = bad
+        return Result(False, f"grains {i} and {j} overlap by {ov:.3g}: is the pitch the LARGEST diameter, "
+                             f"2 max(r) = {2 * r.max():.3g}, not the mean one?")
+    out = _inside(x, r, box)
+    if len(out):
+        return Result(False, f"grain {out[0]} at {x[out[0]].round(3).tolist()} sticks out of the box {box}")
+    # the sites: a square lattice of pitch d = 2 r_max
+    d = 2 * r.max()
+    q = (x - np.array([box[0], box[1]]) - d / 2) / d
+    if not np.allclose(q, np.round(q), atol=1e-9):
+        k = int(np.argmax(np.abs(q - np.round(q)).max(axis=1)))
+        return Result(False, f"grain {k} is at {x[k].round(4).tolist()}, not on a site x0 + d/2 + a d "
+                             f"(d = 2 r_max = {d:.4g})")
+    sites = {tuple(p) for p in np.round(q).astype(int).tolist()}
+    if len(sites) != len(r):
+        return Result(False, "two grains share a site")
+    # the fraction over the occupied sites: pi <r^2> / d^2, as the lecture warns, far below dense
+    phi = math.pi * np.sum(r ** 2) / (len(r) * d * d)
+    try:
+        ex.grid_packing(np.full(500, 0.5), (0.0, 0.0, 5.0, 5.0))
+    except ValueError:
+        return Result(True, f"square grid of pitch d_max; fraction over the sites pi <r^2> / d_max^2 = {phi:.3f} "
+                            f"(0.785 for equal disks): loose, as the lecture says")
+    return Result(False, "500 grains of radius 0.5 cannot fit a 5 x 5 box (25 sites), yet grid_packing returned: "
+                         "raise ValueError saying how many sites there are")
+
+
+def check_hex(ex):
+    r = 0.5
+    box = (0.0, 0.0, 40.0, 30.0)
+    x = _array(ex.hex_lattice(r, box))
+    rr = np.full(len(x), r)
+    if len(x) < 10:
+        return Result(False, f"hex_lattice placed {len(x)} disks in a 40 x 30 box of radius 0.5")
+    bad = _overlaps(x, rr)
+    if bad:
+        return Result(False, f"disks {bad[0]} and {bad[1]} overlap by {bad[2]:.3g}: rows sqrt(3) r apart, "
+                             f"neighbours in a row 2 r apart")
+    out = _inside(x, rr, box)
+    if len(out):
+        return Result(False, f"disk {out[0]} at {x[out[0]].round(3).tolist()} sticks out of the box")
+    # interior disks (a diameter from every wall) must touch exactly 6 neighbours
+    tree = cKDTree(x)
+    interior = np.nonzero((x[:, 0] > 3 * r) & (x[:, 0] < box[2] - 3 * r) & (x[:, 1] > 3 * r) &
+                          (x[:, 1] < box[3] - 3 * r))[0]
+    touching = np.array([len(tree.query_ball_point(x[i], 2 * r * (1 + 1e-9))) - 1 for i in interior])
+    if len(interior) == 0 or np.any(touching != 6):
+        k = int(interior[np.argmax(touching != 6)]) if len(interior) else -1
+        z = touching[touching != 6][0] if len(interior) else 0
+        return Result(False, f"interior disk {k} touches {z} disks, not 6: is every other row shifted by r, and "
+                             f"are the rows sqrt(3) r = {math.sqrt(3) * r:.4f} apart?")
+    phi = len(x) * math.pi * r * r / ((box[2] - box[0]) * (box[3] - box[1]))
+    # a finite box loses a strip along its walls: at most about a diameter's worth on each side
+    if not (HEX * (1 - 4 * r / 30.0) <= phi <= HEX + 1e-9):
+        return Result(False, f"fraction {phi:.4f} in a 40 x 30 box, expected a little below {HEX:.4f}: does the "
+                             f"lattice fill the box?")
+    return Result(True, f"every interior disk touches 6: the hexagonal packing; fraction {phi:.4f} in the box "
+                        f"(interior {HEX:.4f})")
+
+
+def check_rsa(ex):
+    radius, L, seed = 0.5, 30.0, 3
+    a = math.pi * radius ** 2 / L ** 2        # one attempt is this much dimensionless time
+    attempts = int(round(100 / a))
+    x, at = ex.rsa(radius, L, attempts, seed)
+    x = _array(x)
+    at = np.asarray(at, np.int64)
+    if len(at) != len(x):
+        return Result(False, f"{len(x)} disks but {len(at)} attempt indices: one index per kept disk")
+    if np.any(np.diff(at) <= 0) or (len(at) and (at[0] < 0 or at[-1] >= attempts)):
+        return Result(False, "accepted_at must increase, within 0 .. attempts - 1")
+    pts = np.random.default_rng(seed).uniform(0.0, L, (attempts, 2))
+    if not np.allclose(x, pts[at], atol=1e-12):
+        k = int(np.argmax(np.abs(x - pts[at]).max(axis=1)))
+        return Result(False, f"disk {k} is at {x[k].round(4).tolist()} but attempt {at[k]} drew "
+                             f"{pts[at[k]].round(4).tolist()}: draw positions with rng.uniform(0, L, ...) from "
+                             f"np.random.default_rng(seed), and keep a drawn position as it is")
+    tree = cKDTree(np.mod(x, L), boxsize=L)
+    near = tree.query_pairs(2 * radius * (1 - 1e-9))
+    if near:
+        i, j = sorted(near)[0]
+        return Result(False, f"disks {i} and {j} overlap (across the periodic edges counted): is the distance "
+                             f"tested against 2 r, with the minimum image d - L round(d / L)?")
+    # every rejected attempt must overlap a disk kept before it
+    kept_before = np.searchsorted(at, np.arange(attempts), side="left")
+    rejected = np.setdiff1d(np.arange(attempts), at)
+    for k in rejected[:: max(1, len(rejected) // 4000)]:
+        near = tree.query_ball_point(np.mod(pts[k], L), 2 * radius * (1 - 1e-9))
+        if not any(q < kept_before[k] for q in near):
+            return Result(False, f"attempt {k} at {pts[k].round(4).tolist()} overlaps no disk placed before it, "
+                                 f"yet it was rejected: test each attempt against every disk kept so far")
+    # the approach to saturation, phi(t) = phi_inf - A t^(-1/2)
+    t = np.arange(1, attempts + 1) * a
+    phi = np.searchsorted(at, np.arange(attempts), side="right") * a
+    sel = t > 15
+    slope, phi_inf = np.polyfit(t[sel] ** -0.5, phi[sel], 1)
+    if not (abs(phi_inf - RSA_SATURATION) < 0.03 and phi[-1] < RSA_SATURATION + 0.005):
+        return Result(False, f"fraction {phi[-1]:.3f} after t = 100, extrapolated (Feder's t^-1/2 law) to "
+                             f"{phi_inf:.3f}, expected {RSA_SATURATION} ± 0.03")
+    return Result(True, f"{len(x)} disks, fraction {phi[-1]:.3f} at t = 100; Feder's law extrapolates to "
+                        f"{phi_inf:.3f} (published saturation {RSA_SATURATION})")
+
+
+def check_deposit(ex):
+    # closed-form landings
+    xp = np.array([[0.0, 1.0], [3.0, 0.5]])
+    rp = np.array([1.0, 0.5])
+    cases = [(6.0, 0.5, 0.5, "on the floor, far from the pile"),
+             (0.0, 1.0, 3.0, "straight on top of a disk: y_j + r + r_j"),
+             (1.2, 0.6, 1.0 + math.sqrt(1.6 ** 2 - 1.2 ** 2), "on the flank of a disk: y_j + sqrt((r + r_j)^2 - dx^2)"),
+             (2.2, 0.5, 0.5 + math.sqrt(1.0 - 0.8 ** 2), "on the flank of the smaller disk")]
+    for xc, r, want, what in cases:
+        got = ex.drop_height(xc, r, xp, rp)
+        if not (math.isfinite(got) and abs(got - want) < 1e-9):
+            return Result(False, f"a disk of radius {r} dropped at x = {xc} ({what}) stops at y = {got:.6g}, "
+                                 f"expected {want:.6g}")
+    got = ex.drop_height(0.5, 0.5, np.zeros((0, 2)), np.zeros(0))
+    if abs(got - 0.5) > 1e-12:
+        return Result(False, f"onto an empty floor a disk of radius 0.5 stops at y = {got}, expected 0.5")
+    # a pile: no overlap, inside the walls, every grain resting on the floor or on a grain below
+    rng = np.random.default_rng(8)
+    radii = rng.uniform(0.3, 0.6, 200)
+    width = 12.0
+    x = _array(ex.deposit(radii, width, seed=8), len(radii))
+    bad = _overlaps(x, radii, tol=1e-7)
+    if bad:
+        return Result(False, f"in the pile, grains {bad[0]} and {bad[1]} overlap by {bad[2]:.3g}")
+    if np.any(x[:, 0] - radii < -1e-9) or np.any(x[:, 0] + radii > width + 1e-9) or np.any(x[:, 1] - radii < -1e-9):
+        return Result(False, "a grain of the pile is outside the container (0 <= x <= width, y >= 0)")
+    tree = cKDTree(x)
+    for k in range(len(radii)):
+        if abs(x[k, 1] - radii[k]) < 1e-7:
+            continue
+        support = [j for j in tree.query_ball_point(x[k], radii[k] + radii.max() + 1e-6)
+                   if j != k and x[j, 1] < x[k, 1] and
+                   abs(np.linalg.norm(x[j] - x[k]) - radii[j] - radii[k]) < 1e-7]
+        if not support:
+            return Result(False, f"grain {k} at height {x[k, 1]:.3f} touches neither the floor nor a grain "
+                                 f"below it: it floats. Is the landing height computed with the horizontal "
+                                 f"offset, sqrt((r + r_j)^2 - dx^2)?")
+    area = math.pi * np.sum(radii ** 2)
+    top = float(np.max(x[:, 1] + radii))
+    return Result(True, f"landing heights right; a sticky pile of {len(radii)} grains, fraction below its top "
+                        f"{area / (width * top):.2f}: loose, grains stop at their first contact")
+
+
+STAGES = [
+    Stage("square grid", 2, check_grid, time_limit=30,
+          description="grid_packing: pitch = largest diameter, no overlap"),
+    Stage("hexagonal lattice", 2, check_hex, time_limit=30,
+          description="hex_lattice: 6 touching neighbours, fraction 0.9069"),
+    Stage("random sequential addition", 3, check_rsa, time_limit=120,
+          description="rsa: kept when no overlap; saturation 0.547"),
+    Stage("deposit", 3, check_deposit, time_limit=60,
+          description="drop_height and deposit: grains stop on the floor or on the pile"),
+]
+
+WRONG = {
+    "mean_pitch.py": ["square grid"],
+    "square_rows.py": ["hexagonal lattice"],
+    "overlapping_rsa.py": ["random sequential addition"],
+    "no_wrap_rsa.py": ["random sequential addition"],
+    "straight_on_top.py": ["deposit"],
+}
