@@ -173,18 +173,4 @@ def based_on(wrong_file, namespace):
             namespace["__file__"] = own_file
 
 
-
-
-import threading as _threading
-
-_ENGINE_LOCK = _threading.RLock()
-
-
-def grader_engine():
-    """A lock for the checks that run demlab's engine in the grader itself (a reference run, with
-    no student code): Taichi's runtime is one per process, and the grader may check several
-    submissions at once in threads."""
-    return _ENGINE_LOCK
-
-
-__all__ = ["Stage", "Result", "close", "all_of", "exercise", "based_on", "grader_engine"]
+__all__ = ["Stage", "Result", "close", "all_of", "exercise", "based_on"]

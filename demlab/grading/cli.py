@@ -4,6 +4,8 @@
     demlab grade --class SUBMISSIONS --lesson solutions/NN_topic --csv gradebook.csv [--jobs 2] [--json FILE]
                  [--shard K/N]       only every N-th student from the K-th (a batch job array's task K)
     demlab grade --merge SHARD.json [SHARD.json ...] --csv gradebook.csv [--json FILE]
+    demlab grade --mutants solutions/NN_topic [--sample N] [--seed S]
+                 mutation testing of the lesson's checks (catch rate, survivors; exit 0 at >= 95 %)
 
 Exit code 0 only at full marks (for one lesson or all of them; for a class: every student).
 """
@@ -96,9 +98,17 @@ def grade_main(argv=None) -> int:
     ap.add_argument("--shard", metavar="K/N", help="with --class: grade only shard K of N (sorted students, "
                                                    "every N-th from the K-th); merge the shards' --json with --merge")
     ap.add_argument("--merge", nargs="+", metavar="SHARD_JSON", help="merge the --json gradebooks of shards")
+    ap.add_argument("--mutants", metavar="LESSON", help="mutation testing of an instructor lesson's checks")
+    ap.add_argument("--sample", type=int, help="with --mutants: grade only a random sample of N mutants")
+    ap.add_argument("--seed", type=int, default=0, help="with --mutants --sample: the sample's seed")
     args = ap.parse_args(argv)
     if args.merge:
         return _merge(args)
+    if args.mutants:
+        from . import mutants
+        if args.sample is not None and args.sample < 1:
+            raise SceneError(f"grade --sample {args.sample}: give 1 or more")
+        return mutants.main(args.mutants, sample=args.sample, seed=args.seed)
     if args.jobs < 1:
         raise SceneError(f"grade: --jobs = {args.jobs}; fix: 1 or more")
     if args.klass:

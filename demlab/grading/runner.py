@@ -18,7 +18,6 @@ import inspect
 import math
 import os
 import time
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -252,11 +251,33 @@ def stage_names(lesson_folder) -> list:
     return list(load_checks(lesson_folder).STAGES)
 
 
-def _run_parallel(fn, tasks, jobs):
+def _grade_task(task):
+    """One (lesson, exercises, student, stage names, threads) task, in a pool's process."""
+    lesson, exercises, student_name, names, threads = task
+    return grade_submission(lesson, exercises, student=student_name, only_stages=names, threads=threads)
+
+
+def _run_parallel(tasks, jobs, on_result=None):
+    """grade_submission over tasks, `jobs` grader processes at once (the checks run in a process's
+    main thread: a check may run Taichi, which refuses other threads). Results in task order."""
     if jobs <= 1 or len(tasks) <= 1:
-        return [fn(t) for t in tasks]
-    with ThreadPoolExecutor(max_workers=jobs) as pool:
-        return list(pool.map(fn, tasks))
+        out = []
+        for t in tasks:
+            out.append(_grade_task(t))
+            if on_result:
+                on_result(t, out[-1])
+        return out
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    out = [None] * len(tasks)
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
+        futures = {pool.submit(_grade_task, t): k for k, t in enumerate(tasks)}
+        for fut in as_completed(futures):
+            k = futures[fut]
+            out[k] = fut.result()
+            if on_result:
+                on_result(tasks[k], out[k])
+    return out
 
 
 def grade_lessons(path, jobs: int = 1, exercises: str | None = None, only_stages=None,
@@ -275,14 +296,10 @@ def grade_lessons(path, jobs: int = 1, exercises: str | None = None, only_stages
         out.append(LessonResult(os.path.basename(lesson), lesson, ex))
         names = [s.name for s in stage_names(lesson) if only_stages is None or s.name in only_stages]
         groups = [names[g::jobs] for g in range(min(jobs, len(names)))] or [[]]
-        tasks += [(k, lesson, ex, set(g)) for g in groups if g]
-
-    def one(task):
-        k, lesson, ex, names = task
-        return k, grade_submission(lesson, ex, student=student, only_stages=names, threads=threads)
+        tasks += [(k, (lesson, ex, student, set(g), threads)) for g in groups if g]
 
     by_lesson = {}
-    for k, results in _run_parallel(one, tasks, jobs):
+    for (k, _), results in zip(tasks, _run_parallel([t for _, t in tasks], jobs)):
         by_lesson.setdefault(k, []).extend(results)
     for k, lr in enumerate(out):
         order = {s.name: n for n, s in enumerate(stage_names(lr.path))}
@@ -325,7 +342,7 @@ def class_students(submissions, shard=(1, 1)) -> list[str]:
 def grade_class(submissions, lesson, jobs: int = 2, on_done=None, shard=(1, 1)):
     """Grade every sub-folder of `submissions` (or this shard of them) with the checks of `lesson`
     (one instructor lesson folder); returns (stages, {student: LessonResult or None when no
-    exercises.py was found}). One child per student at a time, `jobs` students at once."""
+    exercises.py was found}). One child per student at a time, `jobs` students at once (each in its own grader process)."""
     if not is_lesson(lesson):
         raise SceneError(f"grade --class: {lesson} has no checks.py; fix: --lesson solutions/NN_topic")
     lesson = os.path.abspath(lesson)
@@ -340,13 +357,12 @@ def grade_class(submissions, lesson, jobs: int = 2, on_done=None, shard=(1, 1)):
         if ex is not None:
             todo.append(s)
 
-    def one(s):
-        results = grade_submission(lesson, out[s].exercises, student=s, threads=threads)
+    def done(task, results):
         if on_done is not None:
             for r in results:
-                on_done((s, r.name), r)
-        return s, results
+                on_done((task[2], r.name), r)
 
-    for s, results in _run_parallel(one, todo, jobs):
+    tasks = [(lesson, out[s].exercises, s, None, threads) for s in todo]
+    for s, results in zip(todo, _run_parallel(tasks, jobs, done)):
         out[s].stages = results
     return infos, out

@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 
-from demlab.grading import Result, Stage, all_of, close, grader_engine
+from demlab.grading import Result, Stage, all_of, close
 
 
 def _limit(omega, zeta=0.0):
@@ -57,7 +57,7 @@ def squeezed_grain_stable(dt, kn=1.0e4, r=0.5, squeeze=0.01, amp=1.0e-5, steps=2
                   walls=[Wall.line((-(r - squeeze), 0.0), (1.0, 0.0)), Wall.line((r - squeeze, 0.0), (-1.0, 0.0))],
                   run=Run(dt=dt, check_dt=False))
     try:
-        with grader_engine(), Simulation(scene) as sim:
+        with Simulation(scene) as sim:
             for _ in range(steps // 100):
                 sim.step(100)
                 x = float(sim.state()["x"][0, 0])

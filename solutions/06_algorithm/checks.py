@@ -6,7 +6,7 @@ import math
 import numpy as np
 from scipy.spatial import cKDTree
 
-from demlab.grading import Result, Stage, all_of, close, grader_engine
+from demlab.grading import Result, Stage, all_of, close
 
 KN = 1.0e3
 
@@ -138,7 +138,7 @@ def check_elastic_box(ex):
     steps = 300
     scene = Scene(x=x, r=r, v=v, density=1.0, contact=Contact(kn=KN), walls=walls,
                   run=Run(dt=dt, broadphase="brute"))
-    with grader_engine(), Simulation(scene) as sim:
+    with Simulation(scene) as sim:
         sim.step(steps)
         ref = sim.state()
     out = _run(ex, x, v, r, m, 0.0, L, dt, steps, every=10)

@@ -6,7 +6,7 @@ import math
 import numpy as np
 from scipy.spatial import cKDTree
 
-from demlab.grading import Result, Stage, grader_engine
+from demlab.grading import Result, Stage
 
 PROBES = "demlab.course.probes_07_neighbours"
 
@@ -101,7 +101,7 @@ def _reference_run(x, r, steps):
     walls = [Wall.line((0, 0), (0, 1)), Wall.line((0, 0), (1, 0)), Wall.line((16, 0), (-1, 0))]
     scene = Scene(x=x, r=r, contact=Contact(kn=1.0e4, restitution=0.3), walls=walls,
                   run=Run(gravity=(0.0, -10.0), dt=2.0e-3, neighbor_every=10))
-    with grader_engine(), Simulation(scene, broadphase="brute") as sim:
+    with Simulation(scene, broadphase="brute") as sim:
         sim.step(steps)
         return sim.state()["x"]
 

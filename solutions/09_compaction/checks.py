@@ -10,7 +10,7 @@ from scipy.spatial import cKDTree
 
 import functools
 
-from demlab.grading import Result, Stage, grader_engine
+from demlab.grading import Result, Stage
 
 PHI_J = 0.84          # random close packing of bidisperse frictionless disks (O'Hern et al. 2003: 0.842)
 KN = 1.0e4
@@ -97,7 +97,7 @@ def _static_box(seed=5, n=160):
     walls = [Wall.line((0, 0), normals[0]), Wall.line((L, 0), normals[1]), Wall.line((0, 0), normals[2]),
              Wall.line((0, L), normals[3])]
     area_grains = math.pi * np.sum(p.r ** 2)
-    with grader_engine(), Simulation(Scene(x=p.x, r=p.r, contact=Contact(kn=KN, restitution=0.1), walls=walls)) as sim:
+    with Simulation(Scene(x=p.x, r=p.r, contact=Contact(kn=KN, restitution=0.1), walls=walls)) as sim:
         for w in range(4):
             sim.set_wall_velocity(w, 1.0 * normals[w])
         for _ in range(400):
