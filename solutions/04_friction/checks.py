@@ -81,8 +81,9 @@ def _disk_on_floor(ex, gravity, x0, v0, omega0, mu, restitution, dt, steps, ever
                       float)
 
 
-def check_incline(ex):
-    theta, mu = math.radians(30.0), 0.1
+def check_incline(ex, rng):
+    theta = math.radians(rng.uniform(25.0, 35.0))
+    mu = rng.uniform(0.3, 0.8) * math.tan(theta) / 3      # below tan(theta)/3: it slides
     a_ref = G * (math.sin(theta) - mu * math.cos(theta))
     alpha_ref = 2 * mu * G * math.cos(theta) / R
     a, alpha = ex.sliding_on_incline(theta, mu, R, G)
@@ -109,24 +110,28 @@ def check_incline(ex):
               hint="friction at the bottom opposes the slip and spins the disk forward"))
 
 
-def check_oblique(ex):
-    cases = [((1.0, 2.0, 0.8, 0.3), "sliding throughout"), ((1.0, 0.5, 0.8, 0.3), "leaves rolling")]
+def check_oblique(ex, rng):
+    vn, e, mu = rng.uniform(0.5, 1.5), rng.uniform(0.5, 0.9), rng.uniform(0.2, 0.4)
+    limit = 3 * mu * (1 + e) * vn       # above it the contact point slides throughout the impact
+    cases = [((vn, rng.uniform(1.2, 2.0) * limit, e, mu), "sliding throughout"),
+             ((vn, rng.uniform(0.2, 0.8) * limit, e, mu), "leaves rolling")]
     out = []
     for (vn, vt, e, mu), what in cases:
         jt = mu * (1 + e) * vn
         if vt <= 3 * jt:
             jt = vt / 3
         dvt, dwr = ex.oblique_impact(vn, vt, e, mu)
-        out.append(close(dvt, jt, rel=1e-6, what=f"oblique_impact({vn}, {vt}, {e}, {mu}) dv_t ({what})",
+        args = f"{vn:.3g}, {vt:.3g}, {e:.3g}, {mu:.3g}"
+        out.append(close(dvt, jt, rel=1e-6, what=f"oblique_impact({args}) dv_t ({what})",
                          hint="friction impulse mu J_n = mu m (1+e) v_n, or just enough to stop the contact "
                               "point sliding (v_t' = r omega')"))
-        out.append(close(dwr, 2 * jt, rel=1e-6, what=f"oblique_impact({vn}, {vt}, {e}, {mu}) domega_r ({what})",
+        out.append(close(dwr, 2 * jt, rel=1e-6, what=f"oblique_impact({args}) domega_r ({what})",
                          hint="the same impulse turns the disk: I domega = r J_t with I = m r^2 / 2, so "
                               "domega_r = 2 dv_t"))
     r0 = all_of(*out)
     if not r0.ok:
         return r0
-    vn, vt, e, mu = 1.0, 2.0, 0.8, 0.3
+    vn, vt, e, mu = 1.0, rng.uniform(1.8, 2.2), 0.8, 0.3      # 3 mu (1 + e) vn = 1.62: it slides throughout
     tr = _disk_on_floor(ex, (0.0, 0.0), (0.0, R + 0.002), (vt, -vn), 0.0, mu, e, 2e-5, 2000, 20)
     if not (tr[-1, 2] > R and tr[-1, 4] > 0):
         return Result(False, f"the disk has not bounced off the floor after the impact (height {tr[-1, 2]:.4g}, "

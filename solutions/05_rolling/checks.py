@@ -22,19 +22,27 @@ def _incline_reference(theta, mu, r):
     return G * (math.sin(theta) - mu * math.cos(theta)), 2 * mu * G * math.cos(theta) / r, False
 
 
-def check_regime(ex):
+def check_regime(ex, rng):
     out = []
-    for deg, mu in ((20.0, 0.5), (30.0, 0.3), (40.0, 0.1), (60.0, 0.4)):
+    cases = []
+    for rolls in (True, True, False, False):
+        while True:      # two slopes that roll, two that slide, none near the boundary mu = tan(theta)/3
+            deg, mu = rng.uniform(10.0, 65.0), rng.uniform(0.05, 0.6)
+            ratio = mu / (math.tan(math.radians(deg)) / 3)
+            if (ratio > 1.1) if rolls else (ratio < 0.9):
+                break
+        cases.append((deg, mu))
+    for deg, mu in cases:
         th = math.radians(deg)
         a, alpha, rolls = ex.incline_motion(th, mu, R, G)
         a_ref, al_ref, rolls_ref = _incline_reference(th, mu, R)
         if bool(rolls) != rolls_ref:
-            return Result(False, f"incline_motion({deg}°, mu={mu}) says rolls={bool(rolls)}, expected {rolls_ref}: "
+            return Result(False, f"incline_motion({deg:.1f}°, mu={mu:.3f}) says rolls={bool(rolls)}, expected {rolls_ref}: "
                                  f"rolling without sliding needs a friction force (1/3) m g sin(theta), so it "
                                  f"rolls when mu >= tan(theta)/3")
-        out.append(close(a, a_ref, rel=1e-6, what=f"incline_motion({deg}°, mu={mu}): a",
+        out.append(close(a, a_ref, rel=1e-6, what=f"incline_motion({deg:.1f}°, mu={mu:.3f}): a",
                          hint="rolling: a = (2/3) g sin(theta); sliding: a = g (sin(theta) - mu cos(theta))"))
-        out.append(close(alpha, al_ref, rel=1e-6, what=f"incline_motion({deg}°, mu={mu}): alpha",
+        out.append(close(alpha, al_ref, rel=1e-6, what=f"incline_motion({deg:.1f}°, mu={mu:.3f}): alpha",
                          hint="rolling: alpha = a / r; sliding: alpha = 2 mu g cos(theta) / r"))
     return all_of(*out)
 
@@ -44,8 +52,8 @@ def _disk(ex, gravity, x0, v0, omega0, mu_roll, dt, steps, every=None):
                       float)
 
 
-def check_incline(ex):
-    theta, mu_roll = math.radians(20.0), 0.05
+def check_incline(ex, rng):
+    theta, mu_roll = math.radians(rng.uniform(15.0, 25.0)), rng.uniform(0.03, 0.07)
     m = math.pi * R ** 2
     gvec = (G * math.sin(theta), -G * math.cos(theta))      # a floor with gravity tilted: the slope
     tr = _disk(ex, gvec, (0.0, R - m * G * math.cos(theta) / KN), (0.0, 0.0), 0.0, mu_roll, 2e-4, 2500, 250)
@@ -54,7 +62,8 @@ def check_incline(ex):
     slip = abs(vx[-1] + om[-1] * R)
     a_ref = 2 / 3 * G * (math.sin(theta) - mu_roll * math.cos(theta))
     return all_of(
-        close(a_meas, a_ref, rel=0.015, what="acceleration of the disk rolling down a 20° slope with mu_roll = 0.05",
+        close(a_meas, a_ref, rel=0.015, what=f"acceleration of the disk rolling down a {math.degrees(theta):.1f}° slope "
+                                            f"with mu_roll = {mu_roll:.3f}",
               hint=f"(2/3) g sin(theta) = {2 / 3 * G * math.sin(theta):.4g} without rolling resistance; the moment "
                    f"must oppose the rotation and be capped at mu_roll r_eff F_n"),
         close(slip, 0.0, abs_=0.03 * abs(vx[-1]) + 1e-6, what="sliding speed of the contact point |v + omega r|",
@@ -62,10 +71,11 @@ def check_incline(ex):
                    "on the undamped tangential spring"))
 
 
-def check_stopping(ex):
-    v0, mu_roll = 1.0, 0.1
+def check_stopping(ex, rng):
+    v0, mu_roll = rng.uniform(0.8, 1.2), rng.uniform(0.08, 0.12)
     d_ref = 3 * v0 ** 2 / (4 * mu_roll * G)
-    r0 = close(ex.stopping_distance(v0, mu_roll, G), d_ref, rel=1e-6, what="stopping_distance(v0=1, mu_roll=0.1)",
+    r0 = close(ex.stopping_distance(v0, mu_roll, G), d_ref, rel=1e-6,
+               what=f"stopping_distance(v0={v0:.4g}, mu_roll={mu_roll:.4g})",
                hint="the disk's rotation must be slowed too: with I = m r^2/2, a = -(2/3) mu_roll g, not -mu_roll g")
     if not r0.ok:
         return r0

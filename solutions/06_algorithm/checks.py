@@ -55,7 +55,7 @@ def _as_forces(out, n):
     return F, float(out[1])
 
 
-def check_forces(ex):
+def check_forces(ex, rng):
     # two grains closing at speed 1, overlap 0.1: F_n = k_n 0.1 + gamma_n 1 on each, opposite
     gamma = 20.0
     x = np.array([[0.0, 0.0], [0.9, 0.0]])
@@ -74,7 +74,6 @@ def check_forces(ex):
     if not res.ok:
         return res
     # many grains, many contacts: compare with an independent computation
-    rng = np.random.default_rng(7)
     n = 40
     x = rng.uniform(0, 7.0, (n, 2))
     v = rng.normal(0, 1, (n, 2))
@@ -128,10 +127,10 @@ def _t_contact(r, kn):
     return math.pi * math.sqrt(0.5 * m / kn)
 
 
-def check_elastic_box(ex):
+def check_elastic_box(ex, rng):
     from demlab import Contact, Run, Scene, Simulation, Wall
     L = 6.0
-    x, v, r, m = _box_grains(12, L, seed=3)
+    x, v, r, m = _box_grains(12, L, seed=int(rng.integers(1 << 30)))
     dt = _t_contact(0.4, KN) / 40
     walls = [Wall.line((0, 0), (1, 0)), Wall.line((L, 0), (-1, 0)), Wall.line((0, 0), (0, 1)),
              Wall.line((0, L), (0, -1))]
@@ -161,9 +160,9 @@ def check_elastic_box(ex):
                         f"over 3000 steps")
 
 
-def check_damped_box(ex):
+def check_damped_box(ex, rng):
     L = 6.0
-    x, v, r, m = _box_grains(12, L, seed=5)
+    x, v, r, m = _box_grains(12, L, seed=int(rng.integers(1 << 30)))
     dt = _t_contact(0.4, KN) / 40
     mstar = 0.5 * math.pi * 0.5 ** 2
     gamma = 2 * 0.3 * math.sqrt(mstar * KN)      # damping ratio about 0.3 for a mean pair

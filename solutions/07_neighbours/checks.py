@@ -23,9 +23,8 @@ def reference_pairs(x, r, skin):
     return p[np.lexsort((p[:, 1], p[:, 0]))]
 
 
-def _cases():
+def _cases(rng):
     """(label, x, r, skin): polydisperse and dilute, dense and equal, negative coordinates."""
-    rng = np.random.default_rng(11)
     out = []
     n = 600
     out.append(("600 grains, radii 0.2 to 1.0, box [-20, 20]^2", rng.uniform(-20, 20, (n, 2)),
@@ -42,8 +41,9 @@ def _cases():
     return out
 
 
-def _compare(fn_name, fn, hint_missing, cells):
-    for label, x, r, skin in _cases():
+def _compare(fn_name, fn, hint_missing, cells, rng):
+    cases = _cases(rng)
+    for label, x, r, skin in cases:
         got = fn(x.copy(), r.copy(), skin)
         got = np.asarray(got)
         if got.ndim != 2 or (len(got) and got.shape[1] != 2):
@@ -60,13 +60,10 @@ def _compare(fn_name, fn, hint_missing, cells):
         missing, extra = sorted(rs - gs), sorted(gs - rs)
         if missing:
             i, j = missing[0]
-            h = 2 * r.max() + skin
-            ci, cj = np.floor(x[i] / h).astype(int), np.floor(x[j] / h).astype(int)
             gap = np.linalg.norm(x[j] - x[i]) - r[i] - r[j]
-            where = f"; cells {ci.tolist()} and {cj.tolist()} for h = 2 r_max + skin" if cells else ""
+            why = _cell_diagnosis(x[i], x[j], r, skin) if cells else hint_missing
             return Result(False, f"{label}: {fn_name} missed {len(missing)} of {len(ref)} pairs, e.g. ({i}, {j}) "
-                                 f"with gap {gap:.3f} < skin {skin} (radii {r[i]:.2g} and {r[j]:.2g}{where}): "
-                                 f"{hint_missing}")
+                                 f"with gap {gap:.3f} < skin {skin} (radii {r[i]:.2g} and {r[j]:.2g}): {why}")
         if extra:
             i, j = extra[0]
             gap = np.linalg.norm(x[j] - x[i]) - r[i] - r[j]
@@ -74,19 +71,19 @@ def _compare(fn_name, fn, hint_missing, cells):
                                  f"({i}, {j}) with gap {gap:.3f} >= skin {skin}: is the distance test the last step?")
         if len(got) and np.any(np.diff(got[:, 0] * (len(r) + 1) + got[:, 1]) < 0):
             return Result(False, f"{label}: the pairs are right but not sorted by (i, j): use sorted_pairs")
-    return Result(True, f"{fn_name} finds the same pairs as a k-d tree in {len(_cases())} packings")
+    return Result(True, f"{fn_name} finds the same pairs as a k-d tree in {len(cases)} packings")
 
 
-def check_grid(ex):
+def check_grid(ex, rng):
     return _compare("grid_pairs", ex.grid_pairs,
                     "are the 8 cells around a grain's cell all visited, diagonals too, and is the cell side "
-                    "the largest diameter plus the skin?", cells=True)
+                    "the largest diameter plus the skin?", cells=True, rng=rng)
 
 
-def check_sap(ex):
+def check_sap(ex, rng):
     return _compare("sweep_and_prune", ex.sweep_and_prune,
                     "does each interval reach r + skin/2 on both sides, so that two intervals overlap "
-                    "whenever the gap is below the skin?", cells=False)
+                    "whenever the gap is below the skin?", cells=False, rng=rng)
 
 
 def _settling_pile(rng):
@@ -106,18 +103,23 @@ def _reference_run(x, r, steps):
         return sim.state()["x"]
 
 
-def _cell_diagnosis(xi, xj, h):
-    """Why a touching pair can be missed, from the cells of side h = 2 r_max + skin."""
+def _cell_diagnosis(xi, xj, r, skin):
+    """The likely reason why a search by cells misses the pair at xi, xj (radii r, skin)."""
+    dist = float(np.linalg.norm(xj - xi))
+    h = 2 * r.max() + skin
+    if dist >= 2 * r.max():
+        return (f"they are {dist:.3f} apart, beyond the largest diameter 2 r_max = {2 * r.max():.3f} but within "
+                f"the skin: a cell side that forgets the skin misses them; it must be 2 r_max + skin = {h:.3f}")
+    if dist >= 2 * r.mean() + skin:
+        return (f"they are {dist:.3f} apart, beyond the mean diameter plus the skin ({2 * r.mean() + skin:.3f}): is "
+                f"the cell side the LARGEST diameter plus the skin, {h:.3f}?")
     ci, cj = np.floor(xi / h).astype(int), np.floor(xj / h).astype(int)
     d = np.abs(ci - cj)
-    if d.max() >= 2:
-        return (f"with cells of side 2 r_max + skin = {h:.3g} they sit {d.max()} cells apart, so your cells "
-                f"must be smaller than that: is the cell side the largest diameter plus the skin?")
     if d.min() == 1:
         return f"their cells {ci.tolist()} and {cj.tolist()} are diagonal neighbours: are the diagonal cells visited?"
     if d.max() == 1:
         return f"their cells {ci.tolist()} and {cj.tolist()} are side by side: are the 8 cells around a grain's cell visited?"
-    return "they share a cell: is every grain j > i of the same cell kept?"
+    return f"they share the cell {ci.tolist()}: is every grain j > i of the same cell kept?"
 
 
 def check_engine_grid(ex, rng):
@@ -141,7 +143,7 @@ def check_engine_grid(ex, rng):
         return Result(False, f"after {steps} steps of a pile settling, grains {i} and {j} overlap by "
                              f"{r[i] + r[j] - np.linalg.norm(got[j] - got[i]):.3g} but your search never listed "
                              f"them ({len(missed)} such pairs); "
-                             f"{_cell_diagnosis(got[i], got[j], 2 * r.max() + float(skin))}")
+                             f"{_cell_diagnosis(got[i], got[j], r, float(skin))}")
     ref = _reference_run(x, r, steps)
     err = float(np.abs(got - ref).max())
     if err > 1e-9:

@@ -40,8 +40,7 @@ def _array(x, n=None, what="x"):
     return x
 
 
-def check_grid(ex):
-    rng = np.random.default_rng(2)
+def check_grid(ex, rng):
     r = rng.uniform(0.2, 0.5, 150)
     box = (0.0, 0.0, 14.0, 12.0)
     x = _array(ex.grid_packing(r, box), len(r))
@@ -107,8 +106,8 @@ def check_hex(ex):
                         f"(interior {HEX:.4f})")
 
 
-def check_rsa(ex):
-    radius, L, seed = 0.5, 30.0, 3
+def check_rsa(ex, rng):
+    radius, L, seed = 0.5, 30.0, int(rng.integers(1 << 30))
     a = math.pi * radius ** 2 / L ** 2        # one attempt is this much dimensionless time
     attempts = int(round(100 / a))
     x, at = ex.rsa(radius, L, attempts, seed)
@@ -128,8 +127,16 @@ def check_rsa(ex):
     near = tree.query_pairs(2 * radius * (1 - 1e-9))
     if near:
         i, j = sorted(near)[0]
-        return Result(False, f"disks {i} and {j} overlap (across the periodic edges counted): is the distance "
-                             f"tested against 2 r, with the minimum image d - L round(d / L)?")
+        raw = np.abs(x[j] - x[i])
+        if np.any(raw > L / 2):
+            why = (f"they overlap only across the periodic edge (raw separation {raw.round(3).tolist()}): is the "
+                   f"distance taken with the minimum image, d - L round(d / L)?")
+        else:
+            why = ("they overlap inside the square, not across an edge: are the cells at least one diameter "
+                   "(2 r) wide, and all 3 x 3 cells around the candidate searched (diagonals too, wrapped modulo "
+                   "the number of cells), with the distance tested against 2 r?")
+        return Result(False, f"disks {i} and {j} overlap by {2 * radius - np.linalg.norm(raw - L * np.round(raw / L)):.3g}: "
+                             f"{why}")
     # every rejected attempt must overlap a disk kept before it
     kept_before = np.searchsorted(at, np.arange(attempts), side="left")
     rejected = np.setdiff1d(np.arange(attempts), at)
@@ -150,7 +157,7 @@ def check_rsa(ex):
                         f"{phi_inf:.3f} (published saturation {RSA_SATURATION})")
 
 
-def check_deposit(ex):
+def check_deposit(ex, rng):
     # closed-form landings
     xp = np.array([[0.0, 1.0], [3.0, 0.5]])
     rp = np.array([1.0, 0.5])
@@ -167,10 +174,9 @@ def check_deposit(ex):
     if abs(got - 0.5) > 1e-12:
         return Result(False, f"onto an empty floor a disk of radius 0.5 stops at y = {got}, expected 0.5")
     # a pile: no overlap, inside the walls, every grain resting on the floor or on a grain below
-    rng = np.random.default_rng(8)
     radii = rng.uniform(0.3, 0.6, 200)
     width = 12.0
-    x = _array(ex.deposit(radii, width, seed=8), len(radii))
+    x = _array(ex.deposit(radii, width, seed=int(rng.integers(1 << 30))), len(radii))
     bad = _overlaps(x, radii, tol=1e-7)
     if bad:
         return Result(False, f"in the pile, grains {bad[0]} and {bad[1]} overlap by {bad[2]:.3g}")

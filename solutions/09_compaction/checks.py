@@ -52,9 +52,9 @@ def _lattice(kind, k=12):
     return x, pairs
 
 
-def check_coordination(ex):
+def check_coordination(ex, rng):
     for kind, z_bulk in (("square", 4), ("hexagonal", 6)):
-        x, pairs = _lattice(kind)
+        x, pairs = _lattice(kind, int(rng.integers(8, 15)))
         n = len(x)
         z = ex.coordination_number(pairs, n)
         want = 2.0 * len(pairs) / n

@@ -20,8 +20,8 @@ def _finite(v, what):
     return v
 
 
-def check_flow_rate(ex):
-    rate, total = 12.0, 300.0
+def check_flow_rate(ex, rng):
+    rate, total = rng.uniform(8.0, 16.0), rng.uniform(250.0, 350.0)
     # discharged mass: the flow builds up from t0 over `ramp` (the arch breaks), runs steady, and
     # the last quarter leaves slowly (time constant tau) as the silo empties
     t = np.linspace(0.0, 40.0, 801)
@@ -40,30 +40,31 @@ def check_flow_rate(ex):
     try:
         ex.flow_rate([0.0, 1.0, 2.0], [0.0, 0.0, 5.0])
     except ValueError:
-        return Result(True, f"steady rate {got:.4g} (true {rate}); too short a record is refused")
+        return Result(True, f"steady rate {got:.4g} (true {rate:.4g}); too short a record is refused")
     return Result(False, "flow_rate([0, 1, 2], [0, 0, 5]) has no record between 10% and 60% of the final mass, "
                          "yet it returned: raise ValueError")
 
 
-def check_beverloo(ex):
-    rng = np.random.default_rng(6)
-    g, d = 9.81, 1.0
-    for C, k in ((0.9, 1.5), (0.6, 2.4)):
-        D = np.array([3.0, 4.0, 5.0, 6.0, 8.0, 10.0])
+def check_beverloo(ex, rng):
+    g = 9.81
+    # grain sizes other than 1 (a fit that forgets d passes at d = 1 only), noisy rates
+    for C, k, d in ((rng.uniform(0.8, 1.0), rng.uniform(1.3, 1.7), rng.uniform(0.4, 0.7)),
+                    (rng.uniform(0.5, 0.7), rng.uniform(2.2, 2.6), rng.uniform(1.5, 2.5))):
+        D = d * np.array([3.0, 4.0, 5.0, 6.0, 8.0, 10.0])
         W = C * math.sqrt(g) * (D - k * d) ** 1.5 * (1 + rng.normal(0, 0.01, len(D)))
         out = ex.beverloo_fit(D, W, d=d, g=g)
         if not (isinstance(out, tuple) and len(out) == 2):
             raise AssertionError("beverloo_fit must return a pair (C, k)")
         c_fit, k_fit = _finite(out[0], "C"), _finite(out[1], "k")
         if abs(k_fit - k) > 0.1 or abs(c_fit / C - 1) > 0.05:
-            return Result(False, f"rates from W = {C} sqrt(g) (D - {k} d)^(3/2) (1% noise): you found C = {c_fit:.3g}, "
-                                 f"k = {k_fit:.3g}: is the exponent 3/2 (2D), so that W^(2/3) is linear in D, and "
-                                 f"is sqrt(g) taken out before?")
+            return Result(False, f"rates from W = {C:.3g} sqrt(g) (D - {k:.3g} d)^(3/2) with d = {d:.3g} (1% noise): you "
+                                 f"found C = {c_fit:.3g}, k = {k_fit:.3g}: is the exponent 3/2 (2D), so that W^(2/3) "
+                                 f"is linear in D, is sqrt(g) taken out before, and is k in grain diameters "
+                                 f"(the intercept divided by d)?")
     return Result(True, f"Beverloo's C and k recovered from noisy rates (last: C = {c_fit:.3f}, k = {k_fit:.2f})")
 
 
-def check_strong(ex):
-    rng = np.random.default_rng(3)
+def check_strong(ex, rng):
     cases = [("exponential", rng.exponential(1.0, 200_000), math.exp(-1), 2 * math.exp(-1)),
              ("uniform on [0, 2]", rng.uniform(0.0, 2.0, 200_000), 0.5, 0.75)]
     for name, fn, share, load in cases:
@@ -97,9 +98,9 @@ def _heap(angle_deg, seed):
     return x[keep], np.full(int(keep.sum()), r0), apex
 
 
-def check_repose(ex):
-    for angle in (22.0, 33.0):
-        x, r, apex = _heap(angle, seed=int(angle))
+def check_repose(ex, rng):
+    for angle in (rng.uniform(20.0, 25.0), rng.uniform(30.0, 35.0)):
+        x, r, apex = _heap(angle, seed=int(rng.integers(1 << 30)))
         # the left flank between 10% and 80% of the way from the foot to the apex
         got = _finite(ex.repose_angle(x, r, 0.1 * apex, 0.8 * apex, bin_width=1.0), "repose_angle")
         if abs(got - angle) > 1.5:
@@ -108,8 +109,9 @@ def check_repose(ex):
             hint = ("it looks like a fit through every grain of the flank: keep only the highest point of each bin"
                     if abs(got - math.degrees(math.atan(abs(slope_all)))) < 1.0 else
                     "atan of the slope of the line through the surface points, in degrees")
-            return Result(False, f"a heap built at {angle} degrees: you measured {got:.2f}: {hint}")
-    return Result(True, f"heaps at 22 and 33 degrees measured to within 1.5 degrees (last: {got:.2f})")
+            return Result(False, f"a heap built at {angle:.2f} degrees: you measured {got:.2f}: {hint}")
+    return Result(True, f"two heaps (about 22 and 33 degrees) measured to within 1.5 degrees (last: {got:.2f}, "
+                        f"built at {angle:.2f})")
 
 
 STAGES = [
