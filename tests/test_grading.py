@@ -125,7 +125,7 @@ def test_every_stage_can_be_failed_and_every_wrong_file_is_listed():
     for lesson in ALL:
         m = _checks(lesson)
         names = [s.name for s in m.STAGES]
-        assert 2 <= len(names) <= 5 and len(set(names)) == len(names)
+        assert 2 <= len(names) <= 6 and len(set(names)) == len(names)
         assert all(isinstance(s, Stage) for s in m.STAGES)
         wrong = getattr(m, "WRONG", {})
         on_disk = sorted(f for f in os.listdir(os.path.join(SOLUTIONS, lesson, "wrong")) if f.endswith(".py"))

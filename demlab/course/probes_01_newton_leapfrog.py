@@ -29,3 +29,35 @@ def resting_spring(ex, r, g, omega, y0, dt, steps):
     with Simulation(scene, integrator=ex.Leapfrog()) as sim:
         sim.step(steps)
         return float(sim.state()["x"][0, 1])
+
+
+def damped_resting_spring(ex, r, g, omega, zeta, y0, dt, steps):
+    """resting_spring with a dashpot of damping ratio zeta (gamma_n = 2 zeta omega m): the height
+    after `steps` steps of ex.Leapfrog (the dashpot reads the integrator's whole-step estimate)."""
+    import math
+    from demlab import Contact, Run, Scene, Simulation, Wall
+    m = math.pi * r ** 2
+    scene = Scene(x=[[0.0, y0]], r=[r], contact=Contact(kn=omega ** 2 * m, gamma_n=2 * zeta * omega * m),
+                  walls=[Wall.line((0.0, 0.0), (0.0, 1.0))], run=Run(gravity=(0.0, -g), dt=dt))
+    with Simulation(scene, integrator=ex.Leapfrog()) as sim:
+        sim.step(steps)
+        return float(sim.state()["x"][0, 1])
+
+
+def sliding_disk(ex, r, g, mu, v0, dt, blocks, every):
+    """A disk of radius r set on a floor at speed v0 without spin (kn = 1e5, kt = 2/7 kn, friction
+    mu), moved by ex.Leapfrog: rows (t, vx, omega) after each of `blocks` runs of `every` steps."""
+    import math
+    from demlab import Contact, Run, Scene, Simulation, Wall
+    kn = 1.0e5
+    m = math.pi * r ** 2
+    scene = Scene(x=[[0.0, r - m * g / kn]], r=[r], v=[[v0, 0.0]],
+                  contact=Contact(kn=kn, restitution=0.5, kt=2.0 / 7.0 * kn, mu=mu),
+                  walls=[Wall.line((0.0, 0.0), (0.0, 1.0))], run=Run(gravity=(0.0, -g), dt=dt))
+    out = []
+    with Simulation(scene, integrator=ex.Leapfrog()) as sim:
+        for _ in range(blocks):
+            sim.step(every)
+            s = sim.state()
+            out.append((sim.t, s["v"][0, 0], s["omega"][0]))
+    return np.array(out)

@@ -22,3 +22,25 @@ def impact(ex, kn, gamma_n, r, v0, dt, max_steps):
             if ys[-1] > r + gap or not math.isfinite(ys[-1]):
                 break
     return np.array(ys), np.array(vs)
+
+
+def normal_force(ex, rows):
+    """ex.SpringDashpot().force on each row (delta_n, ddelta_n_dt, kn, gamma_n), inside a Taichi
+    kernel: an array of forces."""
+    import taichi as ti
+    from demlab import runtime
+    runtime.init()
+    model = ex.SpringDashpot()
+    rows = np.asarray(rows, dtype=np.float64).reshape(-1, 4)
+    n = len(rows)
+    inp = ti.field(ti.f64, shape=(n, 4))
+    out = ti.field(ti.f64, shape=n)
+    inp.from_numpy(rows)
+
+    @ti.kernel
+    def run():
+        for q in range(n):
+            out[q] = model.force(inp[q, 0], inp[q, 1], inp[q, 2], inp[q, 3])
+
+    run()
+    return out.to_numpy()

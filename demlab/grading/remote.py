@@ -161,6 +161,10 @@ class Sandbox:
         """Start the child and import the submission; SandboxError(status, message) if that fails
         (status "import" carries the student's import error: the same for every stage)."""
         import json
+        if os.name != "posix":
+            from ..errors import SceneError
+            raise SceneError("grading runs a student's code in a sandbox that needs a POSIX system (Linux or "
+                             "macOS: resource limits, pipes); fix: grade on Linux or macOS, e.g. in WSL")
         self.tmp = tempfile.mkdtemp(prefix="demlab-sandbox-")
         scratch = os.path.join(self.tmp, "scratch")
         for d in ("home", "tmp"):

@@ -120,17 +120,67 @@ def check_engine_spring(ex, rng):
               hint="is the grain moved once per step, by e.dx[i] = v dt?"))
 
 
+def _damped_error(ex, omega, zeta, steps_per_period, periods=3.25):
+    """The damped resting spring: the height error after `periods` periods, over the amplitude,
+    against x - x_eq = A e^(-zeta omega t) (cos omega_d t + zeta omega / omega_d sin omega_d t)."""
+    r, g = 0.5, 10.0
+    y_eq = r - g / omega ** 2
+    amp = 0.5 * g / omega ** 2
+    dt = 2 * math.pi / omega / steps_per_period
+    n = int(round(steps_per_period * periods))
+    y = ex.probe("damped_resting_spring", r, g, omega, zeta, y_eq + amp, dt, n)
+    t = n * dt
+    wd = omega * math.sqrt(1 - zeta ** 2)
+    exact = y_eq + amp * math.exp(-zeta * omega * t) * (math.cos(wd * t) + zeta * omega / wd * math.sin(wd * t))
+    return abs(y - exact) / amp
+
+
+def check_engine_damped(ex, rng):
+    omega, zeta = rng.uniform(30.0, 50.0), rng.uniform(0.05, 0.15)
+    e1, e2 = _damped_error(ex, omega, zeta, 20), _damped_error(ex, omega, zeta, 40)
+    if not (math.isfinite(e1) and math.isfinite(e2)):
+        return Result(False, "the damped grain on its contact spring ended at a non-finite position", float("nan"))
+    p = math.log2(e1 / e2) if e2 > 0 else float("inf")
+    return close(p, 2.0, abs_=0.3, what=f"observed order (dt = T/20 -> T/40) of a grain on a damped contact "
+                                        f"(zeta = {zeta:.3f})",
+                 hint="if the undamped stage passes, look at what the dashpot reads: v_est must be the "
+                      "whole-step estimate v_(k-1/2) + a_(k-1) dt/2, not the half-step velocity")
+
+
+def check_engine_rotation(ex, rng):
+    r, g, mu, v0 = 0.5, 9.81, rng.uniform(0.2, 0.4), rng.uniform(1.5, 2.5)
+    t_roll = v0 / (3 * mu * g)           # sliding ends when v = -omega r
+    dt = 1e-4
+    every = max(1, int(0.1 * t_roll / dt))
+    rows = np.asarray(ex.probe("sliding_disk", r, g, mu, v0, dt, 8, every), float)
+    t, v, om = rows[:, 0], rows[:, 1], rows[:, 2]
+    if not np.all(np.isfinite(rows)):
+        return Result(False, "the sliding disk's velocity or spin is not finite", float("nan"))
+    alpha = np.polyfit(t, om, 1)[0]
+    accel = np.polyfit(t, v, 1)[0]
+    return all_of(
+        close(accel, -mu * g, rel=0.03, what="deceleration of a disk sliding on a floor", unit="m/s^2",
+              hint="friction mu m g slows it: is the kick v += acc dt applied every step?"),
+        close(alpha, -2 * mu * g / r, rel=0.03, what="its angular acceleration (friction spins it up)",
+              unit="rad/s^2", hint="the friction torque turns the disk: does kick store alpha in e.al[i] and add "
+                                   "alpha dt to e.om[i], and does drift rotate by e.dth[i] = om dt?"))
+
+
 STAGES = [
     Stage("free fall", 2, check_free_fall, time_limit=30),
     Stage("spring: second order", 3, check_spring_order, time_limit=30),
     Stage("engine: free fall", 2, check_engine_free_fall, time_limit=90),
-    Stage("engine: spring", 3, check_engine_spring, time_limit=90),
+    Stage("engine: spring", 2, check_engine_spring, time_limit=90),
+    Stage("engine: damped spring", 1, check_engine_damped, time_limit=90),
+    Stage("engine: rotation", 1, check_engine_rotation, time_limit=90),
 ]
 
 WRONG = {
     "no_half_step.py": ["free fall", "spring: second order"],
     "half_step_velocity.py": ["free fall", "spring: second order"],
     # with the half-step start, Euler's update is exact in free fall: only the spring shows it is first order
-    "engine_euler.py": ["engine: spring"],
-    "engine_drift_estimate.py": ["engine: free fall", "engine: spring"],
+    "engine_euler.py": ["engine: spring", "engine: damped spring"],
+    "engine_drift_estimate.py": ["engine: free fall", "engine: spring", "engine: damped spring"],
+    "kick_no_rotation.py": ["engine: rotation"],
+    "dashpot_half_step.py": ["engine: damped spring"],
 }

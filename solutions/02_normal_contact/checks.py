@@ -55,14 +55,37 @@ def check_damping_ratio(ex, rng):
     return all_of(*out)
 
 
+def _force_diagnosis(ex, kn, gamma):
+    """The likely mistake in SpringDashpot.force, from its values at three states."""
+    delta, rate = -1.0e-3, 1.0
+    rows = [(delta, 0.0, kn, gamma),            # at rest, compressed: the spring alone
+            (0.0, rate, kn, gamma),             # touching, separating: the dashpot alone
+            (delta, 10.0 * kn * abs(delta) / gamma, kn, gamma)]   # separating fast: the law pulls
+    f = np.asarray(ex.probe("normal_force", rows), float)
+    spring, dashpot, pull = -kn * delta, -gamma * rate, -kn * delta - gamma * rows[2][1]
+    if abs(f[0] - spring) > 1e-9 * abs(spring):
+        return (f"at rest with delta_n = {delta:g} your force is {f[0]:.6g}, the spring gives -kn delta_n = "
+                f"{spring:.6g}: check the spring term")
+    if abs(f[1] + dashpot) <= 1e-9 * abs(dashpot):
+        return (f"separating at {rate:g} with no overlap your force is {f[1]:.6g}, the dashpot gives "
+                f"-gamma_n d(delta_n)/dt = {dashpot:.6g}: the dashpot's sign is reversed")
+    if abs(f[2]) < 1e-12 * abs(pull) and pull < 0:
+        return (f"separating fast the linear law gives {pull:.6g} (a pull), your force is {f[2]:.6g}: it is clipped "
+                f"at zero; the lecture's analytic e and t_c are for the linear law F_n = -kn delta_n - gamma_n "
+                f"d(delta_n)/dt, not clipped")
+    return ("the force is right at rest, touching and separating: is it computed from the arguments only "
+            "(delta_n < 0 in contact, d(delta_n)/dt > 0 while separating)?")
+
+
 def check_restitution(ex, rng):
     out = []
     for e in (rng.uniform(0.4, 0.6), rng.uniform(0.8, 0.95)):
         gamma = 2 * _zeta(e) * math.sqrt(M * KN)
         e_meas, _, _ = impact(ex, KN, gamma)
-        out.append(close(e_meas, e, abs_=0.01, what=f"restitution measured with gamma_n for e = {e:.3f}:",
-                         hint="is the dashpot force opposing the relative velocity (F_n = -kn delta_n - "
-                              "gamma_n d(delta_n)/dt)? is the spring force pushing the grains apart?"))
+        res = close(e_meas, e, abs_=0.01, what=f"restitution measured with gamma_n for e = {e:.3f}:")
+        if not res.ok:
+            return Result(False, f"{res.message}: {_force_diagnosis(ex, KN, gamma)}", res.value)
+        out.append(res)
     return all_of(*out)
 
 
@@ -75,10 +98,12 @@ def check_contact_duration(ex, rng):
                          hint="half a period of the damped oscillator: pi / (omega_0 sqrt(1 - zeta^2))"))
     e = rng.uniform(0.2, 0.4)
     zeta = _zeta(e)
-    _, tc, _ = impact(ex, KN, 2 * zeta * math.sqrt(M * KN))
-    out.append(close(tc, _t_contact(KN, M, zeta), rel=0.01, what=f"contact duration measured at e = {e:.3f}",
-                     unit="s", hint="the spring term sets the duration: is it -kn delta_n, with delta_n < 0 "
-                                    "in contact?"))
+    gamma = 2 * zeta * math.sqrt(M * KN)
+    _, tc, _ = impact(ex, KN, gamma)
+    res = close(tc, _t_contact(KN, M, zeta), rel=0.01, what=f"contact duration measured at e = {e:.3f}", unit="s")
+    if not res.ok:
+        return Result(False, f"{res.message}: {_force_diagnosis(ex, KN, gamma)}", res.value)
+    out.append(res)
     return all_of(*out)
 
 
@@ -107,4 +132,5 @@ WRONG = {
     "zeta_without_pi.py": ["damping ratio"],
     "duration_undamped.py": ["contact duration"],
     "overlap_linear.py": ["overlap against diameter"],
+    "clipped_force.py": ["restitution", "contact duration"],
 }
