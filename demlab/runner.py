@@ -16,30 +16,40 @@ import time
 
 import numpy as np
 
+from . import validate
 from .io import atomic_savez, atomic_write_json
 from .scene import Scene
 
 
 def run_scene(scene: Scene, out: str, png: bool = False, gif: bool = False, checkpoint_every: int | None = None,
-              resume: str | None = None, progress: bool = True, vtk: bool = False, dump: bool = False) -> dict:
+              resume: str | None = None, progress: bool = True, vtk: bool = False, dump: bool = False,
+              force: bool = False) -> dict:
     """Run a scene and write the contract's files into `out`; returns the summary. Interrupted
     (Ctrl-C: progress.RunInterrupted), it writes the frames so far and the state reached, then
-    re-raises."""
-    from .simulation import Simulation
+    re-raises. Before anything is compiled: the output folder, the run's length, its time and
+    memory (refused past validate's limits unless `force` or run.allow_long), and whether its
+    positions can move (validate.motion)."""
     from .progress import RunInterrupted
-    os.makedirs(out, exist_ok=True)
     t0 = time.perf_counter()
+    validate.output_folder(out)
+    checkpoint_every = validate.positive_count("--checkpoint-every", checkpoint_every)
     if scene.run.steps == 0:
         return _write_initial(scene, out, png)
     if vtk:
         from .output.vtk import require_meshio
         require_meshio()                            # before the engine: a missing extra costs no compile
+    validate.has_length(scene)               # before the time step is estimated
+    from . import checkpoint
+    from .simulation import Simulation, time_step
+    kept = {}
     if resume:
-        from . import checkpoint
-        _, _, kept = checkpoint.read(resume, scene)
-        sim = Simulation.from_checkpoint(resume, scene)
+        meta, _, kept = checkpoint.read(resume, scene)
+        dt = meta["dt"]
     else:
-        kept, sim = {}, Simulation(scene)
+        dt, _ = time_step(scene)
+    validate.motion(scene, dt)
+    validate.resources(scene, dt, force=force)
+    sim = Simulation.from_checkpoint(resume, scene) if resume else Simulation(scene)
     interrupted, writers = None, []
     try:
         writers = _frame_writers(out, vtk, dump, resume=sim if resume else None)
@@ -131,17 +141,22 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default="out", help="output folder (default: out)")
     ap.add_argument("--png", action="store_true", help="draw the last frame")
     ap.add_argument("--gif", action="store_true", help="draw an animation of the frames kept")
-    ap.add_argument("--checkpoint-every", type=int, help="write DIR/checkpoint.npz every K steps (atomically)")
+    ap.add_argument("--checkpoint-every", type=int, metavar="K",
+                    help="write DIR/checkpoint.npz every K >= 1 steps (atomically; the frames keep output_every)")
     ap.add_argument("--resume", help="resume from a checkpoint written by --checkpoint-every")
     ap.add_argument("--vtk", action="store_true", help="a ParaView time series of the frames in DIR/vtk/ (needs meshio)")
     ap.add_argument("--dump", action="store_true", help="a LAMMPS-style dump of the frames, DIR/trajectory.dump (OVITO)")
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
+    ap.add_argument("--force", action="store_true",
+                    help="run past the time and memory limits (the same as [run] allow_long = true)")
     a = ap.parse_args(argv)
+    validate.output_folder(a.out)            # before the scene is read (a packer may take a while)
+    validate.positive_count("--checkpoint-every", a.checkpoint_every)
     scene = Scene.from_toml(a.scene)
     from .progress import RunInterrupted
     try:
         s = run_scene(scene, a.out, png=a.png, gif=a.gif, checkpoint_every=a.checkpoint_every, resume=a.resume,
-                      progress=not a.quiet, vtk=a.vtk, dump=a.dump)
+                      progress=not a.quiet, vtk=a.vtk, dump=a.dump, force=a.force)
     except RunInterrupted as exc:
         print(f"demlab run: {exc}; files in {a.out}/ hold the frames so far and that state", file=sys.stderr)
         return 130

@@ -15,14 +15,15 @@ Masses are areal (2D disks): m = density pi r^2, I = m r^2 / 2. Units are the us
 from __future__ import annotations
 
 import math
-import numbers
 import os
+import re
 import tomllib
-from dataclasses import dataclass, field, fields, asdict
+from dataclasses import dataclass, field, asdict
 from typing import Any
 
 import numpy as np
 
+from . import validate as check
 from .errors import SceneError
 from .walls import Wall
 
@@ -78,6 +79,7 @@ class Run:
     integrator: str = "leapfrog"
     overlap_tolerance: float = 0.05
     track_energy: bool = True
+    allow_long: bool = False
 
 
 PARTICLE_KEYS = {"x", "r", "v", "omega", "density", "file", "fixed"}
@@ -104,6 +106,8 @@ class Scene:
     def __post_init__(self):
         self.x = _array(self.x, "particles.x", float)
         self.r = _array(self.r, "particles.r", float)
+        if self.r.ndim != 1 or len(self.r) == 0:
+            raise SceneError(f"particles.r must be a non-empty list of radii, got {_shape_text(self.r)}; fix: r = [0.5, ...]")
         n = len(self.r)
         self.v = np.zeros((n, 2)) if self.v is None else _array(self.v, "particles.v", float)
         self.omega = np.zeros(n) if self.omega is None else _array(self.omega, "particles.omega", float)
@@ -135,6 +139,9 @@ class Scene:
     # -------------------------------------------------------------- checks
     def validate(self) -> None:
         """Raise SceneError naming the field, the grain and the fix for anything unusable."""
+        for table, obj in (("contact", self.contact), ("run", self.run)):
+            for k, v in check.table(table, vars(obj)).items():
+                setattr(obj, k, v)         # whole numbers as int (steps = 1e3 is 1000)
         x, r, n = self.x, self.r, self.n
         if r.ndim != 1 or n == 0:
             raise SceneError(f"particles.r must be a non-empty list of radii, got shape {r.shape}")
@@ -153,82 +160,41 @@ class Scene:
         bad = np.flatnonzero(r <= 0)
         if len(bad):
             raise SceneError(f"particles.r of grain {bad[0]} is {r[bad[0]]}: radii must be > 0; fix: give a positive radius")
-        dens = np.broadcast_to(np.asarray(self.density, float), r.shape) if np.ndim(self.density) == 0 or \
-            np.shape(self.density) == r.shape else None
+        density = _array(self.density, "particles.density", float)
+        dens = np.broadcast_to(density, r.shape) if density.ndim == 0 or density.shape == r.shape else None
         if dens is None:
             raise SceneError(f"particles.density must be one number or one per grain ({n}); got shape {np.shape(self.density)}")
         bad = np.flatnonzero(~(np.isfinite(dens) & (dens > 0)))
         if len(bad):
             raise SceneError(f"particles.density of grain {bad[0]} is {dens[bad[0]]}: it must be > 0; fix: e.g. density = 1.0")
+        check.magnitudes(self)
         self._validate_contact()
         self._validate_run()
+        check.grid_reach(self, self.skin())
         self._validate_overlaps()
 
     def _validate_contact(self):
+        """What no single key can say (each key's type and range: validate.SCHEMA)."""
         c = self.contact
-        _positive(c.kn, "contact.kn", "e.g. kn = 1.0e5")
         given = [k for k in ("restitution", "gamma_n", "gamma_n_mass") if getattr(c, k) is not None]
         if len(given) > 1:
             raise SceneError(f"contact: {' and '.join(given)} both set the normal damping; fix: keep one of them")
-        if c.restitution is not None and not (0.0 < c.restitution <= 1.0):
-            raise SceneError(f"contact.restitution = {c.restitution} must lie in (0, 1]; fix: e.g. restitution = 0.5")
-        for k in ("gamma_n", "gamma_n_mass", "gamma_t", "gamma_t_mass", "mu_roll"):
-            val = getattr(c, k)
-            if val is not None and not (np.isfinite(val) and val >= 0):
-                raise SceneError(f"contact.{k} = {val} must be >= 0 and finite")
         if c.kt is not None:
-            _positive(c.kt, "contact.kt", "e.g. kt = 2/7 kn, or omit kt and mu for frictionless grains")
             if c.mu is None:
                 raise SceneError("contact.kt is set but contact.mu is not; fix: give mu (e.g. mu = 0.5), or omit kt")
-            if not (np.isfinite(c.mu) and c.mu >= 0):
-                raise SceneError(f"contact.mu = {c.mu} must be >= 0")
         elif c.mu is not None or c.gamma_t is not None or c.gamma_t_mass is not None:
             raise SceneError("contact.mu (or gamma_t) needs a tangential spring; fix: give kt (e.g. kt = 2/7 kn), or drop mu")
         if c.gamma_t is not None and c.gamma_t_mass is not None:
             raise SceneError("contact: gamma_t and gamma_t_mass both set the tangential damping; fix: keep one")
-        if c.k_roll is not None:
-            _positive(c.k_roll, "contact.k_roll", "e.g. omit it (default kt r*^2)")
-            if not c.mu_roll:
-                raise SceneError("contact.k_roll is set but mu_roll is not; fix: give mu_roll > 0, or drop k_roll")
+        if c.k_roll is not None and not c.mu_roll:
+            raise SceneError("contact.k_roll is set but mu_roll is not; fix: give mu_roll > 0, or drop k_roll")
 
     def _validate_run(self):
         u = self.run
-        for k in ("dt", "dt_factor", "duration", "steps", "neighbor_every", "skin", "output_every", "overlap_tolerance"):
-            val = getattr(u, k)
-            if val is not None and (isinstance(val, (bool, np.bool_)) or not isinstance(val, numbers.Real)):
-                raise SceneError(f"run.{k} = {val!r} must be a number")
-        for k in ("check_dt", "deterministic", "track_energy"):
-            if not isinstance(getattr(u, k), (bool, np.bool_)):
-                raise SceneError(f"run.{k} = {getattr(u, k)!r} must be true or false")
         if u.dt is not None and u.dt_factor is not None:
             raise SceneError("run: dt and dt_factor both set the time step; fix: keep one")
-        if u.dt is not None:
-            _positive(u.dt, "run.dt", "e.g. dt = 1e-5, or dt_factor = 0.1")
-        if u.dt_factor is not None:
-            _positive(u.dt_factor, "run.dt_factor", "a fraction of the critical step, e.g. 0.1")
         if u.duration is not None and u.steps is not None:
             raise SceneError("run: duration and steps both set the length; fix: keep one")
-        if u.duration is not None and not (np.isfinite(u.duration) and u.duration >= 0):
-            raise SceneError(f"run.duration = {u.duration} must be >= 0")
-        if u.steps is not None and (int(u.steps) != u.steps or u.steps < 0):
-            raise SceneError(f"run.steps = {u.steps} must be a whole number >= 0")
-        for k in ("neighbor_every", "output_every"):
-            val = getattr(u, k)
-            if int(val) != val or val < 1:
-                raise SceneError(f"run.{k} = {val} must be a whole number >= 1")
-        if u.skin is not None and not (np.isfinite(u.skin) and u.skin >= 0):
-            raise SceneError(f"run.skin = {u.skin} must be >= 0 (a length, e.g. a tenth of a diameter)")
-        from . import broadphase, integrators
-        broadphase.get(u.broadphase)
-        integrators.get(u.integrator)
-        if u.precision not in ("f64", "f32"):
-            raise SceneError(f"run.precision = {u.precision!r}; fix: use \"f64\" or \"f32\"")
-        if u.arch not in ("cpu", "gpu"):
-            raise SceneError(f"run.arch = {u.arch!r}; fix: use \"cpu\" or \"gpu\"")
-        g = np.asarray(u.gravity, float)
-        if g.shape != (2,) or not np.all(np.isfinite(g)):
-            raise SceneError(f"run.gravity = {u.gravity!r} must be two finite numbers, e.g. [0.0, -9.81]")
-        _positive(u.overlap_tolerance, "run.overlap_tolerance", "a fraction of the smaller radius, e.g. 0.05")
 
     def _validate_overlaps(self):
         """Grains overlapping each other or a wall by more than overlap_tolerance x the smaller radius."""
@@ -268,22 +234,29 @@ class Scene:
     # -------------------------------------------------------------- TOML
     @classmethod
     def from_toml(cls, path) -> "Scene":
-        if not os.path.isfile(path):
-            raise SceneError(f"scene file {path} does not exist")
+        check.input_file(path, "scene file")
         with open(path, "rb") as f:
             try:
                 d = tomllib.load(f)
             except tomllib.TOMLDecodeError as exc:
                 raise SceneError(f"{path}: not valid TOML ({exc})") from None
+            except UnicodeDecodeError as exc:
+                raise SceneError(f"{path}: not a text file in UTF-8 (byte {exc.start}); fix: save the scene as UTF-8 TOML") from None
         return cls.from_dict(d, base=os.path.dirname(os.path.abspath(path)))
 
     @classmethod
     def from_toml_string(cls, text: str, base: str = ".") -> "Scene":
-        return cls.from_dict(tomllib.loads(text), base=base)
+        try:
+            d = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise SceneError(f"not valid TOML ({exc})") from None
+        return cls.from_dict(d, base=base)
 
     @classmethod
     def from_dict(cls, d: dict, base: str = ".") -> "Scene":
         _keys(d, TOP_KEYS, "the scene file", "")
+        if not isinstance(d.get("name", ""), str):
+            raise SceneError(f"name = {d['name']!r} must be a string in quotes, e.g. name = \"box\"")
         has_p, has_k = "particles" in d, "packing" in d
         if has_p == has_k:
             raise SceneError("a scene needs exactly one of [particles] (explicit grains) and [packing] (a packer); "
@@ -298,6 +271,8 @@ class Scene:
             p = d["particles"]
             _keys(p, PARTICLE_KEYS, "[particles]", "particles.")
             if "file" in p:
+                if not isinstance(p["file"], str):
+                    raise SceneError(f"particles.file = {p['file']!r} must be a file name in quotes, e.g. file = \"grains.csv\"")
                 if "x" in p or "r" in p:
                     raise SceneError("particles: give either file or x and r, not both")
                 cols = read_csv(os.path.join(base, p["file"]))
@@ -310,9 +285,11 @@ class Scene:
                         raise SceneError(f"particles.{k} is missing; fix: give x = [[x, y], ...] and r = [...] or file = \"grains.csv\"")
                 x, r, v, om = p["x"], p["r"], p.get("v"), p.get("omega")
             return cls(x=x, r=r, v=v, omega=om, density=p.get("density", 1.0), fixed=p.get("fixed"), **kw)
+        if not isinstance(d["packing"], dict):
+            raise SceneError("[packing] must be a table (method = ..., n = ...)")
         req = dict(d["packing"])      # demlab.packing checks its own keys (each method has options)
         density = 1.0
-        pk = run_packer(req)
+        pk = run_packer(req, force=kw["run"].allow_long is True)
         return cls(x=pk.x, r=pk.r, density=density, packing=req, **kw)
 
     def to_dict(self, inline_limit: int = 100000) -> dict:
@@ -341,23 +318,23 @@ class Scene:
 
 
 # ------------------------------------------------------------------ helpers
-def run_packer(req: dict):
-    """Grains from a [packing] request (demlab.packing)."""
+def run_packer(req: dict, force: bool = False):
+    """Grains from a [packing] request (demlab.packing); force: past the grain-count limit."""
     from . import packing
     req = dict(req)
+    hidden = [k for k in req if not isinstance(k, str) or k.startswith("_")]
+    if hidden:
+        raise SceneError(f"unknown key packing.{hidden[0]}; fix: remove it")
     method = req.pop("method", None)
     if method is None:
         raise SceneError("packing.method is missing; fix: method = \"grid\" | \"random\" | \"deposit\" | \"voronoi\" | \"front\"")
-    return packing.pack(method, **req)
+    return packing.pack(method, _force=force, **req)
 
 
 def wall_from_dict(w: dict, k: int) -> Wall:
     if not isinstance(w, dict):
         raise SceneError(f"walls[{k}] must be a table with point+normal or a+b")
-    allowed = {"point", "normal", "a", "b", "velocity"}
-    unknown = set(w) - allowed
-    if unknown:
-        raise SceneError(f"walls[{k}]: unknown key {sorted(unknown)[0]!r}; allowed keys: {sorted(allowed)}")
+    check.table("walls", w, prefix=f"walls[{k}].")
     vel = w.get("velocity", (0.0, 0.0))
     try:
         if "point" in w or "normal" in w:
@@ -372,28 +349,56 @@ def wall_from_dict(w: dict, k: int) -> Wall:
 
 
 def read_csv(path) -> np.ndarray:
-    """Columns x,y,r[,vx,vy,omega]; '#' comment lines and one header line allowed."""
-    if not os.path.exists(path):
-        raise SceneError(f"particles.file: {path} does not exist")
+    """Columns x,y,r[,vx,vy,omega], separated by commas, semicolons, tabs or spaces; '#' comment
+    lines, and one header line of column names (x,y,r...) before the data. Any other line that is
+    not numbers is an error naming it (a garbage line is never skipped as if it were a header)."""
+    check.input_file(path, "particles.file", check.MAX_GRAIN_FILE_BYTES)
     rows = []
-    with open(path) as f:
-        for lineno, line in enumerate(f, 1):
-            s = line.strip()
-            if not s or s.startswith("#"):
-                continue
-            parts = [p.strip() for p in s.split(",")]
-            try:
-                rows.append([float(p) for p in parts])
-            except ValueError:
-                if rows:
-                    raise SceneError(f"particles.file {path}, line {lineno}: {s!r} is not numbers") from None
-                continue        # a header line such as x,y,r
+    header_seen = False
+    try:
+        with open(path, encoding="utf-8") as f:
+            for lineno, line in enumerate(f, 1):
+                s = line.strip()
+                if not s or s.startswith("#"):
+                    continue
+                parts = _csv_fields(s)
+                try:
+                    rows.append([float(p) for p in parts])
+                    continue
+                except ValueError:
+                    pass
+                if not rows and not header_seen and all(_CSV_NAME.fullmatch(p) for p in parts):
+                    header_seen = True      # x,y,r (names only)
+                    continue
+                if ";" in s and "," in s:
+                    raise SceneError(f"particles.file {path}, line {lineno}: {s[:60]!r} looks like decimal commas; "
+                                     f"fix: write numbers with a point (1.5, not 1,5)")
+                raise SceneError(f"particles.file {path}, line {lineno}: {s[:60]!r} is not numbers; fix: columns "
+                                 f"x,y,r[,vx,vy,omega], '#' for comments, at most one header line of names") from None
+    except UnicodeDecodeError as exc:
+        raise SceneError(f"particles.file {path}: not a UTF-8 text file (byte {exc.start})") from None
     if not rows:
-        raise SceneError(f"particles.file {path} has no grains")
+        raise SceneError(f"particles.file {path} has no grains (no line of numbers); fix: one line x,y,r per grain")
     ncol = {len(r) for r in rows}
     if len(ncol) != 1 or next(iter(ncol)) not in (3, 5, 6):
-        raise SceneError(f"particles.file {path}: every line needs 3 (x,y,r), 5 (+vx,vy) or 6 (+omega) columns")
-    return np.array(rows, float)
+        widths = sorted(ncol)
+        raise SceneError(f"particles.file {path}: every line needs 3 (x,y,r), 5 (+vx,vy) or 6 (+omega) columns; "
+                         f"found lines of {widths} columns")
+    a = np.array(rows, float)
+    if not np.all(np.isfinite(a)):
+        k = int(np.flatnonzero(~np.isfinite(a).all(axis=1))[0])
+        raise SceneError(f"particles.file {path}: grain {k} has a value that is not finite ({rows[k]}); fix: finite numbers")
+    return a
+
+
+_CSV_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_ ()\[\]/.-]*")
+
+
+def _csv_fields(line: str) -> list:
+    for sep in (";", ",", "\t"):
+        if sep in line:
+            return [p.strip() for p in line.split(sep)]
+    return line.split()
 
 
 def _fixed_mask(fixed, n):
@@ -418,18 +423,17 @@ def _fixed_mask(fixed, n):
 def _array(a, name, dtype):
     try:
         return np.array(a, dtype=dtype)
-    except (ValueError, TypeError):
+    except (ValueError, TypeError, OverflowError):
         raise SceneError(f"{name} must be numbers (a list of the same length per row)") from None
+
+
+def _shape_text(a) -> str:
+    return f"the single value {a.item()!r}" if a.ndim == 0 else f"shape {a.shape}"
 
 
 def _shape(a, shape, name, what):
     if a.shape != shape:
         raise SceneError(f"{name} has shape {a.shape}, expected {shape}: {what}")
-
-
-def _positive(v, name, fix):
-    if v is None or isinstance(v, (bool, np.bool_)) or not (isinstance(v, numbers.Real) and np.isfinite(v) and v > 0):
-        raise SceneError(f"{name} = {v!r} must be a positive number; fix: {fix}")
 
 
 def _keys(d, allowed, where, prefix):
@@ -441,9 +445,7 @@ def _keys(d, allowed, where, prefix):
 
 
 def _dataclass_from(cls, d: dict, table: str):
-    names = {f.name for f in fields(cls)}
-    _keys(d, names, f"[{table}]", f"{table}.")
-    d = dict(d)
+    d = dict(check.table(table, d))
     if "gravity" in d:
         d["gravity"] = tuple(d["gravity"]) if isinstance(d["gravity"], (list, tuple)) else d["gravity"]
     return cls(**d)

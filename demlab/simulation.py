@@ -23,7 +23,7 @@ import numpy as np
 
 from . import broadphase as bp_mod
 from . import engine as eng_mod
-from . import integrators, runtime, stability
+from . import integrators, runtime, stability, validate
 from .contact import ContactLaw
 from .engine import Engine
 from .errors import FaultError, SceneError, StabilityError
@@ -108,6 +108,7 @@ class Simulation:
         # time step (before an engine is taken: a refused step costs no engine)
         contacts_now = pairs_now[_gaps(scene.x, scene.r, pairs_now) < 0] if len(pairs_now) else pairs_now
         self.dt, self.estimate = time_step(scene, dt, contacts_now)
+        validate.motion(scene, self.dt)
         self.eng = eng_mod.acquire(self.cfg, _next_pow2(self.n) if self.n > 64 else self.n, P, C, len(scene.walls))
         self._params = dict(kn=c.kn, cn=dn_coef, kt=c.kt or 0.0, ct=dt_coef, mu=c.mu or 0.0, mur=c.mu_roll,
                             kr=c.k_roll if c.k_roll is not None else -1.0, gx=gravity[0], gy=gravity[1],
@@ -245,12 +246,7 @@ class Simulation:
         `check_every` steps (default: the same) and a growing total energy stops the run. Ctrl-C (or a
         Jupyter kernel interrupt) stops at the end of the current chunk with progress.RunInterrupted
         (a KeyboardInterrupt): the state is that of a whole step, and run() goes on from it."""
-        if steps is None and duration is None:
-            steps, duration = self.scene.run.steps, self.scene.run.duration
-        if steps is None:
-            if duration is None:
-                raise SceneError("run: give steps or duration (the scene's [run] has neither)")
-            steps = int(round(duration / self.dt))
+        steps = validate.run_length(self.scene, self.dt, steps, duration)
         every = every or self.scene.run.output_every
         check_every = check_every or every
         from .progress import Progress, RunInterrupted, StopOnInterrupt

@@ -35,7 +35,10 @@ class Wall:
     @staticmethod
     def segment(a, b, velocity=(0.0, 0.0)) -> "Wall":
         a, b = _vec2(a, "a"), _vec2(b, "b")
-        if np.allclose(a, b):
+        # relative to the coordinates: a 0.5-long segment at x = 1e5 is a segment; ends closer than
+        # ~1e4 roundings of their coordinates are not (the unit vector along it would be noise)
+        scale = max(float(np.abs(a).max()), float(np.abs(b).max()))
+        if float(np.hypot(*(b - a))) <= 1e4 * np.finfo(float).eps * scale or np.array_equal(a, b):
             raise SceneError(f"walls: segment end points a={a.tolist()} and b={b.tolist()} coincide; fix: give two distinct points")
         return Wall("segment", a=a, b=b, velocity=_vec2(velocity, "velocity"))
 

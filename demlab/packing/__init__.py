@@ -20,6 +20,7 @@ import time
 import numpy as np
 from scipy import stats as _stats
 
+from .. import validate
 from ..errors import SceneError
 from .container import Box, ConvexPolygon, as_container, hopper
 from .core import Packing, Request
@@ -43,7 +44,7 @@ __all__ = ["pack", "Packing", "PACKERS", "Box", "ConvexPolygon", "hopper", "Dist
 
 
 def pack(method: str, n=None, radius=None, box=None, seed: int = 0, fraction=None, saturate: bool = False,
-         container=None, **options) -> Packing:
+         container=None, _force: bool = False, **options) -> Packing:
     """Build an initial state.
 
     method: one of PACKERS. n: number of grains (or give ``fraction``, a target packing
@@ -54,12 +55,16 @@ def pack(method: str, n=None, radius=None, box=None, seed: int = 0, fraction=Non
     keywords (e.g. ``lattice="hex"`` for grid, ``variant="global"`` for deposit).
 
     Returns a Packing: x (n, 2), r (n,), container, info.
+    _force: past the grain-count limit (validate.grain_count).
     """
-    if method not in PACKERS:
+    if not isinstance(method, str) or method not in PACKERS:
         raise SceneError(f"packing.method: {method!r} is unknown; fix: use one of {', '.join(PACKERS)}")
     packer = PACKERS[method]
     req = _request(method, n, radius, box, seed, fraction, saturate, container)
     _check_options(method, packer, options)
+    # grains asked for, or (packers that fill) as many as the container holds at most
+    expected = req.target_n() or req.container.area / req.dist.mean_area
+    validate.grain_count(int(min(expected, 1e18)), "packing.n" if n is not None else "packing", force=_force)
     t0 = time.perf_counter()
     x, r, extra = packer(req, **options)
     elapsed = time.perf_counter() - t0
