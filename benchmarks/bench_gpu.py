@@ -64,6 +64,16 @@ def probe_gpu(timeout: float = 300.0) -> dict:
     return res
 
 
+def gpu_name() -> str | None:
+    """The GPU's name as nvidia-smi gives it (to quote figures with), or None."""
+    try:
+        out = subprocess.run(["nvidia-smi", "--query-gpu=name,memory.total", "--format=csv,noheader"],
+                             capture_output=True, text=True, timeout=30)
+    except (OSError, subprocess.TimeoutExpired):
+        return None
+    return out.stdout.strip() or None if out.returncode == 0 else None
+
+
 def size_args(n: int) -> dict:
     """Tiles of the 10k pile for n >= 10k (rounded), a slice of it below."""
     return dict(tiles=max(1, round(n / 10000))) if n >= 10000 else dict(tiles=1, n_limit=int(n))
@@ -106,7 +116,8 @@ def main(argv=None) -> int:
     if a.tiny:
         sizes, steps, tests = [600], 30, [TINY_TEST]
     gpu = probe_gpu(min(a.timeout, 300.0))
-    print(f"GPU: {gpu['backend']}" if gpu["gpu"] else
+    gpu["name"] = gpu_name()
+    print(f"GPU: {gpu['backend']} ({gpu['name'] or 'name unknown'})" if gpu["gpu"] else
           f"no GPU: Taichi's arch = gpu gives {gpu['backend']!r} (the CPU){' ' + gpu['error'] if 'error' in gpu else ''}; "
           f"GPU rows and GPU tests skipped", flush=True)
     archs = (["gpu"] if gpu["gpu"] else []) + ([] if a.no_cpu else ["cpu"])
