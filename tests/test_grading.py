@@ -305,3 +305,35 @@ def test_wrong_answers_lose_exactly_their_stages(lesson, wrong):
     for s in lr.stages:
         if s.name in expected:
             assert s.status in ("fail", "error") and s.message, (s.name, s.status)
+
+
+def test_hints_come_in_tiers_and_the_stub_shows_only_the_idea():
+    src = textwrap.dedent('''\
+        class A:
+            def f(self, x):
+                # HINT: the idea
+                # HINT 2: the relation
+                # HINT 3: y = 2 x
+                ### BEGIN SOLUTION
+                return 2 * x
+                ### END SOLUTION
+        ''')
+    out = student.strip_solutions(src)
+    assert 'raise NotImplementedError("the idea")' in out and "relation" not in out and "2 x" not in out
+    assert student.solution_hints(src) == {"A.f": ["the idea", "the relation", "y = 2 x"]}
+
+
+def test_every_exercise_has_three_tiers_and_hint_shows_them_on_request(tmp_path, capsys):
+    for lesson in ALL:
+        with open(os.path.join(LESSONS, lesson, "hints.json")) as f:
+            hints = json.load(f)
+        graded = runner.load_checks(os.path.join(LESSONS, lesson)).GRADED
+        assert sorted(hints) == sorted(graded) and all(len(h) == 3 for h in hints.values()), lesson
+        stub = open(os.path.join(LESSONS, lesson, "exercises.py")).read()
+        for tiers in hints.values():
+            assert tiers[0] in stub and tiers[1] not in stub and tiers[2] not in stub
+    shutil.copytree(os.path.join(LESSONS, "02_normal_contact"), tmp_path / "02_normal_contact")
+    assert grade_main([str(tmp_path / "02_normal_contact"), "--hint", "2", "--stage", "written: damping_ratio"]) == 1
+    out = capsys.readouterr().out
+    assert "hint 1: restitution is the ratio" in out and "hint 2: ln e = " in out and "hint 3:" not in out
+    assert "(more with --hint 3)" in out

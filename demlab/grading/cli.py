@@ -64,6 +64,26 @@ def as_json(lessons) -> dict:
                 lessons=[lr.as_dict() for lr in lessons])
 
 
+def hints_text(lessons, tier: int) -> str:
+    """The hints, up to `tier`, of every exercise whose self-check says it is not written yet."""
+    out = []
+    for lr in lessons:
+        path = os.path.join(lr.path, "hints.json")
+        if not os.path.isfile(path):
+            out.append(f"{lr.lesson}: no hints.json (hints come with the student lessons, lessons/NN_topic)")
+            continue
+        with open(path, encoding="utf-8") as f:
+            hints = json.load(f)
+        todo = [s.name.split(": ", 1)[1] for s in lr.stages if s.name.startswith("written: ") and not s.ok]
+        for name in todo:
+            tiers = hints.get(name, [])
+            out.append(f"{lr.lesson} {name}:")
+            out += [f"  hint {k}: {h}" for k, h in enumerate(tiers[:tier], 1)]
+            if tier < len(tiers):
+                out.append(f"  (more with --hint {tier + 1})")
+    return "\n".join(out) if out else "every exercise is written: no hint to give"
+
+
 def gradebook_csv(infos, results) -> str:
     """One row per student: total, max, one column per stage, and the messages of failed stages."""
     buf = io.StringIO()
@@ -98,6 +118,9 @@ def grade_main(argv=None) -> int:
     ap.add_argument("--shard", metavar="K/N", help="with --class: grade only shard K of N (sorted students, "
                                                    "every N-th from the K-th); merge the shards' --json with --merge")
     ap.add_argument("--merge", nargs="+", metavar="SHARD_JSON", help="merge the --json gradebooks of shards")
+    ap.add_argument("--hint", type=int, choices=(1, 2, 3), metavar="TIER",
+                    help="with a student lesson: the hints of the exercises not yet written, up to this tier "
+                         "(1 the idea, 2 the relation, 3 the formula)")
     ap.add_argument("--mutants", metavar="LESSON", help="mutation testing of an instructor lesson's checks")
     ap.add_argument("--sample", type=int, help="with --mutants: grade only a random sample of N mutants")
     ap.add_argument("--seed", type=int, default=0, help="with --mutants --sample: the sample's seed")
@@ -117,6 +140,8 @@ def grade_main(argv=None) -> int:
         ap.error("give PATH (a lesson folder or a folder of lessons), or --class SUBMISSIONS --lesson L --csv F")
     lessons = runner.grade_lessons(args.path, jobs=args.jobs, exercises=args.exercises, only_stages=args.stage)
     print(table(lessons))
+    if args.hint:
+        print(hints_text(lessons, args.hint))
     if args.json:
         atomic_write_json(args.json, as_json(lessons))
     full = all(lr.points == lr.max_points for lr in lessons)

@@ -11,7 +11,10 @@ For each solutions/NN_topic/:
   which name the graded definitions and the imports the grading screen allows;
 - lesson.ipynb (any .ipynb): solution blocks in code cells replaced the same way, every output
   and execution count cleared;
-- wrong/ (the instructor's wrong answers), caches and checkpoints: not copied.
+- hints.json: the hints of every exercise in tiers (`# HINT:` the idea, shown in the stub;
+  `# HINT 2:` the relation; `# HINT 3:` the formula), shown on request by `demlab grade
+  lessons/NN_topic --hint 2`;
+- wrong/ (the instructor's wrong answers), equivalent_mutants.txt, caches and checkpoints: not copied.
 The output is deterministic, so a test can regenerate it and compare bytes.
 """
 from __future__ import annotations
@@ -25,10 +28,12 @@ import shutil
 from ..errors import SceneError
 
 BEGIN, END = "### BEGIN SOLUTION", "### END SOLUTION"
-HINT_RE = re.compile(r"^\s*#\s*HINT:\s*(.*?)\s*$")
+# `# HINT: the idea` (tier 1, in the stub), `# HINT 2: the relation`, `# HINT 3: the formula`
+HINT_RE = re.compile(r"^\s*#\s*HINT(?:\s+([23]))?:\s*(.*?)\s*$")
 DEFAULT_HINT = "write this function"
 SKIP_DIRS = {"wrong", "__pycache__", ".ipynb_checkpoints", ".pytest_cache"}
 SKIP_SUFFIXES = (".pyc", ".pyo")
+INSTRUCTOR_ONLY = {"equivalent_mutants.txt"}    # the mutation campaign's notes stay with the instructor
 LESSON_RE = re.compile(r"^\d\d_[A-Za-z0-9_]+$")
 
 
@@ -50,9 +55,11 @@ def strip_solutions(text: str, where: str = "<text>", top_level: bool = False) -
         if not indent and not top_level:
             raise SceneError(f"{where}, line {k + 1}: a solution block at module level; fix: put it inside "
                              f"the function the student writes")
-        hint = DEFAULT_HINT
-        if out and HINT_RE.match(out[-1]):
-            hint = HINT_RE.match(out.pop()).group(1) or DEFAULT_HINT
+        tiers = {}
+        while out and HINT_RE.match(out[-1]):
+            m = HINT_RE.match(out.pop())
+            tiers[int(m.group(1) or 1)] = m.group(2)
+        hint = tiers.get(1) or DEFAULT_HINT
         start = k
         k += 1
         while k < len(lines) and lines[k].strip() != END:
@@ -64,6 +71,36 @@ def strip_solutions(text: str, where: str = "<text>", top_level: bool = False) -
         out.append(f"{indent}raise NotImplementedError({json.dumps(hint, ensure_ascii=False)})")
         k += 1
     return "\n".join(out)
+
+
+def solution_hints(text: str) -> dict[str, list[str]]:
+    """{graded definition ('f' or 'Class.f'): [tier 1, tier 2, tier 3 hints]} of a solution's text
+    (the HINT comments just above each SOLUTION block; missing tiers are left out)."""
+    import ast
+    tree = ast.parse(text)
+    lines = text.split("\n")
+    owners = []
+
+    def visit(node, prefix):
+        for child in ast.iter_child_nodes(node):
+            if isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                owners.append((child.lineno, child.end_lineno, prefix + child.name))
+            elif isinstance(child, ast.ClassDef):
+                visit(child, child.name + ".")
+    visit(tree, "")
+    out = {}
+    for k, line in enumerate(lines):
+        if line.strip() != BEGIN:
+            continue
+        tiers, j = {}, k - 1
+        while j >= 0 and HINT_RE.match(lines[j]):
+            m = HINT_RE.match(lines[j])
+            tiers[int(m.group(1) or 1)] = m.group(2)
+            j -= 1
+        name = next((n for a, b, n in owners if a <= k + 1 <= b), None)
+        if name and tiers:
+            out.setdefault(name, [tiers[t] for t in sorted(tiers)])
+    return out
 
 
 def student_notebook(text: str, where: str = "<notebook>") -> str:
@@ -92,7 +129,7 @@ def lesson_files(src_dir: str) -> list[str]:
     for root, dirs, files in os.walk(src_dir):
         dirs[:] = sorted(d for d in dirs if d not in SKIP_DIRS and not d.startswith("."))
         for f in sorted(files):
-            if f.endswith(SKIP_SUFFIXES) or f.startswith("."):
+            if f.endswith(SKIP_SUFFIXES) or f.startswith(".") or f in INSTRUCTOR_ONLY:
                 continue
             out.append(os.path.relpath(os.path.join(root, f), src_dir))
     return sorted(out)
@@ -107,6 +144,9 @@ def render_lesson(src_dir: str) -> dict[str, bytes]:
         name = os.path.basename(rel)
         if rel == "checks.py":
             out[rel] = _self_checks(src_dir).encode("utf-8")
+            with open(os.path.join(src_dir, "exercises.py"), encoding="utf-8") as f:
+                hints = solution_hints(f.read())
+            out["hints.json"] = (json.dumps(hints, indent=1, ensure_ascii=False, sort_keys=True) + "\n").encode("utf-8")
         elif name.endswith(".py") and name != "checks.py":
             with open(path, encoding="utf-8") as f:
                 out[rel] = strip_solutions(f.read(), where).encode("utf-8")

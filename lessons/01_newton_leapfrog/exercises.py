@@ -32,7 +32,7 @@ def leapfrog(x0, v0, accel, dt, n_steps):
     t = dt * np.arange(n_steps + 1)
     x = np.empty((n_steps + 1,) + x0.shape)
     v = np.empty((n_steps + 1,) + x0.shape)
-    raise NotImplementedError("start with the half step v_half = v0 + accel(x0) dt/2, then alternate drift and kick")
+    raise NotImplementedError("the velocity lives at half steps, so the first update of the velocity is only half a step")
     return t, x, v
 
 
@@ -75,8 +75,8 @@ class Leapfrog:
 
     @ti.func
     def drift(self, e: ti.template(), i, dt):
-        raise NotImplementedError("v_est = v + a dt/2 (same for om_est), dx = v dt, dth = om dt, then x += dx")
+        raise NotImplementedError("drift moves the grain with the velocity it has now (a half-step one), and tells the dashpots its best guess of the velocity at this whole step")
 
     @ti.func
     def kick(self, e: ti.template(), i, acc, alpha, dt):
-        raise NotImplementedError("store acc and alpha in e.a[i] and e.al[i], then v += acc dt and om += alpha dt")
+        raise NotImplementedError("the new forces are known: remember the accelerations and advance both velocities, translation and rotation")

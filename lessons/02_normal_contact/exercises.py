@@ -31,30 +31,28 @@ class SpringDashpot:
         """delta_n: overlap (length, < 0 in contact); ddelta_n_dt: its rate of change (> 0 while
         the grains move apart); kn: stiffness; gamma_n: dashpot coefficient (force per velocity).
         Returns F_n, positive when it pushes the grains apart."""
-        raise NotImplementedError("F_n = -kn delta_n - gamma_n ddelta_n_dt (the dashpot opposes the relative velocity)")
+        raise NotImplementedError("two parts: a spring that pushes the grains apart in proportion to the overlap, and a dashpot that resists the overlap changing")
 
 
 def damping_ratio(e):
-    """The damping ratio zeta that gives the restitution coefficient e (0 < e <= 1).
-
-    Inverting e = exp(-pi zeta / sqrt(1 - zeta^2)) gives zeta = -ln e / sqrt(pi^2 + ln^2 e)."""
-    raise NotImplementedError("zeta = -ln(e) / sqrt(pi^2 + ln(e)^2)")
+    """The damping ratio zeta (dimensionless, 0 for no dashpot) of the linear spring-dashpot whose
+    restitution coefficient is e (0 < e <= 1)."""
+    raise NotImplementedError("restitution is the ratio of the speeds after and before a half period of the damped oscillator: invert that relation")
 
 
 def dashpot_coefficient(e, m_eff, kn):
     """gamma_n (force per velocity) that gives the restitution e for reduced mass m_eff and stiffness kn."""
-    raise NotImplementedError("gamma_n = 2 zeta sqrt(m* kn), with zeta = damping_ratio(e)")
+    raise NotImplementedError("zeta measures the dashpot against the critical damping of the contact")
 
 
 def contact_duration(kn, m_eff, zeta):
-    """Duration of a collision with the linear spring-dashpot: half a period of the damped
-    oscillator, t_c = pi / (omega_0 sqrt(1 - zeta^2))."""
-    raise NotImplementedError("omega_0 = sqrt(kn / m_eff); the damped oscillator turns at omega_0 sqrt(1 - zeta^2)")
+    """Duration t_c (s) of a collision with the linear spring-dashpot of stiffness kn (N/m), reduced
+    mass m_eff (kg) and damping ratio zeta (0 <= zeta < 1)."""
+    raise NotImplementedError("a contact lasts half a period of the damped oscillation")
 
 
 def stiffness_for_overlap(v_impact, m_eff, diameter, fraction):
-    """The stiffness kn for which an elastic impact at speed v_impact overlaps by at most
-    fraction * diameter (the lecture's rule: keep the overlap small against the diameter).
-
-    Energy: m* v^2 / 2 = kn delta_max^2 / 2."""
-    raise NotImplementedError("delta_max = v sqrt(m*/kn); solve delta_max = fraction * diameter for kn")
+    """The stiffness kn (N/m) for which an elastic impact at speed v_impact (m/s) of reduced mass
+    m_eff overlaps by at most fraction * diameter (the lecture's rule: keep the overlap small
+    against the diameter)."""
+    raise NotImplementedError("at the deepest point all the kinetic energy is stored in the spring")

@@ -32,7 +32,7 @@ class CoulombSpring:
         stiffness, dashpot, friction coefficient. Returns (F_t, new delta_t)."""
         ft = 0.0
         d_new = 0.0
-        raise NotImplementedError("d_new = delta_t + du_t; ft = -kt d_new - gamma_t v_t; cap |ft| at mu max(f_n, 0) and hold the spring there")
+        raise NotImplementedError("a tangential spring that slips: it stretches with the contact's tangential motion until its force reaches the Coulomb bound")
         return ft, d_new
 
 
@@ -40,7 +40,7 @@ def sliding_on_incline(theta, mu, r, g=9.81):
     """A disk of radius r on an incline at angle theta (radians) that slides (mu < tan(theta)/3):
     returns (a, alpha), the acceleration of its centre down the slope and the magnitude of its
     angular acceleration."""
-    raise NotImplementedError("friction mu N with N = m g cos(theta) slows the centre and spins the disk: I alpha = r mu N, I = m r^2/2")
+    raise NotImplementedError("a sliding disk feels the whole kinetic friction, which slows its centre and spins it")
 
 
 def oblique_impact(v_n, v_t, e, mu):
@@ -51,4 +51,4 @@ def oblique_impact(v_n, v_t, e, mu):
     The normal impulse is J_n = m (1 + e) v_n. If the contact slides all through the impact
     (v_t > 3 mu (1 + e) v_n) friction gives the impulse mu J_n; otherwise the contact point
     stops sliding and the disk leaves rolling (v_t' = r |omega'|)."""
-    raise NotImplementedError("sliding: dv_t = mu (1+e) v_n and domega_r = 2 mu (1+e) v_n (I = m r^2 / 2); else the disk leaves rolling")
+    raise NotImplementedError("during the impact friction acts as an impulse, at most mu times the normal impulse")

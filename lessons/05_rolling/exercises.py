@@ -26,7 +26,7 @@ def incline_motion(theta, mu, r, g=9.81):
     """A disk of radius r released on an incline at angle theta (radians), friction mu.
     Returns (a, alpha, rolls): the acceleration of its centre down the slope, the magnitude of
     its angular acceleration, and whether it rolls without sliding."""
-    raise NotImplementedError("rolls when mu >= tan(theta)/3: a = (2/3) g sin(theta), alpha = a / r; else it slides (lesson 4)")
+    raise NotImplementedError("first decide: can friction keep the contact point at rest?")
 
 
 @exercise
@@ -44,11 +44,11 @@ class RollingSpring:
         Returns (M_r, the rolling moment on grain i, and the new theta_r)."""
         m = 0.0
         th = 0.0
-        raise NotImplementedError("th = theta_r + dtheta; m = -k_r th; cap |m| at mu_roll r_eff max(f_n, 0) and hold th = -m / k_r there")
+        raise NotImplementedError("the same slipping spring as Coulomb friction, for the relative rotation and a moment")
         return m, th
 
 
 def stopping_distance(v0, mu_roll, g=9.81):
     """Distance a disk rolling without sliding at speed v0 on flat ground travels before rolling
     resistance stops it (moment mu_roll r m g opposing the rotation)."""
-    raise NotImplementedError("m a = F and I alpha = r F - mu_roll r m g with a = -r alpha give a = -(2/3) mu_roll g")
+    raise NotImplementedError("the rolling-resistance moment slows both the translation and the rotation of a disk that keeps rolling")

@@ -50,7 +50,7 @@ def contact_forces(x, v, r, kn, gamma_n):
     n = len(r)
     F = np.zeros((n, 2))
     P = 0.0
-    raise NotImplementedError("for j > i: d = x[j] - x[i], delta_n = |d| - r_i - r_j, n_ij = d/|d|, d(delta_n)/dt = (v[j] - v[i]).n_ij; F_n pushes j along +n_ij and i along -n_ij.")
+    raise NotImplementedError("visit each pair once, compute its overlap and closing speed, and give the two grains opposite forces")
     return F, P
 
 
@@ -62,7 +62,7 @@ def energies(x, v, r, m, kn, L):
     """
     x = np.asarray(x, float)
     v = np.asarray(v, float)
-    raise NotImplementedError("each pair once (j > i); a wall contact stores k_n delta_n^2 / 2 too.")
+    raise NotImplementedError("kinetic energy of every grain plus the elastic energy stored in every contact, between grains and with the walls")
     return {"kinetic": kinetic, "elastic": elastic}
 
 
@@ -83,4 +83,4 @@ def run_box(x0, v0, r, m, kn, gamma_n, L, dt, steps, every=10):
     x = np.array(x0, float)
     v = np.array(v0, float)
     m = np.asarray(m, float)
-    raise NotImplementedError("keep v as v_{k+1/2} between steps; record energies with the whole-step velocity; add the walls' power to the dissipation.")
+    raise NotImplementedError("lesson 1's leapfrog, with your contact_forces as the force")

@@ -45,7 +45,7 @@ def grid_pairs(x, r, skin):
     x = np.asarray(x, float)
     r = np.asarray(r, float)
     n = len(r)
-    raise NotImplementedError("h = 2 r_max + skin; cell of grain i = floor(x_i / h) (both axes); gather the grains of each cell in a dict; test grain i against the grains j > i of the 3 x 3 block of cells around its own.")
+    raise NotImplementedError("cut the box into cells so that neighbours can only sit in the same or in adjacent cells")
 
 
 def sweep_and_prune(x, r, skin):
@@ -55,7 +55,7 @@ def sweep_and_prune(x, r, skin):
     """
     x = np.asarray(x, float)
     r = np.asarray(r, float)
-    raise NotImplementedError("sort the grains by the lower end of their x interval; for grain k in that order, the grains whose interval starts before k's ends are its x-neighbours (np.searchsorted finds where); then test y, then the distance.")
+    raise NotImplementedError("two disks can be neighbours only if their intervals overlap on x and on y")
 
 
 @exercise
@@ -78,7 +78,7 @@ class GridSearch(Grid):
     @ti.func
     def visit(self, e: ti.template(), i, fill: ti.template(), base):
         cnt = 0
-        raise NotImplementedError("loop over the 3 x 3 block of cells around e.cell[i] (for o in range(9): ox, oy = o % 3 - 1, o // 3 - 1), over the slots of each cell's bucket, and keep j > i, in that cell, near i.")
+        raise NotImplementedError("the engine has binned the grains: look in the grain's own cell and in its neighbours")
         return cnt
 
 
@@ -88,4 +88,4 @@ def safe_rebuild_interval(v_max, dt, skin):
 
     Raise ValueError (saying what to change) when even n_v = 1 is not safe.
     """
-    raise NotImplementedError("in n steps two grains can close their gap by at most 2 v_max dt n (both move).")
+    raise NotImplementedError("the list stays valid while no gap wider than the skin can have closed")

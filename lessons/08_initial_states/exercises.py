@@ -24,7 +24,7 @@ def grid_packing(r, box):
     """
     r = np.asarray(r, float)
     x0, y0, x1, y1 = box
-    raise NotImplementedError("pitch d = 2 max(r); sites at x0 + d/2 + a d (a = 0, 1, ... while the site fits), same in y.")
+    raise NotImplementedError("a square lattice whose pitch fits the largest grain")
 
 
 def hex_lattice(radius, box):
@@ -35,7 +35,7 @@ def hex_lattice(radius, box):
     """
     x0, y0, x1, y1 = box
     r = float(radius)
-    raise NotImplementedError("row k sits at y = y0 + r + k sqrt(3) r; odd rows start at x0 + 2 r, even ones at x0 + r; keep the centres within r of no wall.")
+    raise NotImplementedError("rows of touching disks, every other row shifted by a radius")
 
 
 def rsa(radius, L, attempts, seed=0):
@@ -47,7 +47,7 @@ def rsa(radius, L, attempts, seed=0):
     accepted_at (n,) the index of the attempt that placed each one.
     """
     rng = np.random.default_rng(seed)
-    raise NotImplementedError("draw all positions at once; for speed keep the placed disks in square cells of side >= 2 r (a dict), and test a candidate only against the 3 x 3 cells around it, wrapping the cell indices (modulo) and the distances (d - L round(d / L)).")
+    raise NotImplementedError("accept a random position when it overlaps no disk accepted before, distances taken across the periodic edges")
 
 
 def drop_height(xc, r, x_pile, r_pile):
@@ -57,7 +57,7 @@ def drop_height(xc, r, x_pile, r_pile):
     """
     x_pile = np.asarray(x_pile, float).reshape(-1, 2)
     r_pile = np.asarray(r_pile, float)
-    raise NotImplementedError("on the floor: y = r. On pile disk j, when |xc - x_j| < r + r_j: y = y_j + sqrt((r + r_j)^2 - (xc - x_j)^2). It stops at the highest of these.")
+    raise NotImplementedError("a falling disk stops at the first obstacle below it: the floor or a disk of the pile")
 
 
 def deposit(radii, width, seed=0):
@@ -67,4 +67,4 @@ def deposit(radii, width, seed=0):
     """
     rng = np.random.default_rng(seed)
     radii = np.asarray(radii, float)
-    raise NotImplementedError("one rng.uniform(r, width - r) per grain, in order; drop_height against the grains already placed.")
+    raise NotImplementedError("drop the grains one by one, at random abscissas")

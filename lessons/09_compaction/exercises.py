@@ -51,9 +51,9 @@ def wall_pressures(sim):
 
 # --------------------------------------------------------------------------- your work
 def coordination_number(pairs, n):
-    """Mean number of contacts per grain, Z = 2 N_c / n, for contact pairs (m, 2) among n grains."""
+    """Z, the mean number of contacts per grain, for contact pairs (m, 2) among n grains."""
     pairs = np.asarray(pairs).reshape(-1, 2)
-    raise NotImplementedError("every contact touches two grains.")
+    raise NotImplementedError("the average number of contacts per grain")
 
 
 def load_bearing(pairs, n, wall_contacts=None, min_contacts=3):
@@ -63,17 +63,17 @@ def load_bearing(pairs, n, wall_contacts=None, min_contacts=3):
     each grain's contacts with walls, which always count (a wall is never removed)."""
     pairs = np.asarray(pairs, np.int64).reshape(-1, 2)
     extra = np.zeros(n, int) if wall_contacts is None else np.asarray(wall_contacts, int)
-    raise NotImplementedError("count contacts with np.bincount over the pairs whose two grains are both kept, plus the wall contacts; repeat while something changes.")
+    raise NotImplementedError("a grain with too few contacts cannot be in equilibrium under load: remove it, then look again")
 
 
 def stress_tensor(x, pairs, f, area):
     """Love-Weber stress (2, 2) of grains x (n, 2) with contacts pairs (m, 2) carrying forces
     f (m, 2), the force on grain j = pairs[:, 1] from grain i = pairs[:, 0]; area A of the sample.
-    sigma_ab = (1 / A) sum_c f_a l_b with l = x_j - x_i (compression positive)."""
+    Compression positive; sigma[a, b] pairs the force's component a with the branch vector's b."""
     x = np.asarray(x, float)
     pairs = np.asarray(pairs, np.int64).reshape(-1, 2)
     f = np.asarray(f, float).reshape(-1, 2)
-    raise NotImplementedError("the branch vector l = x_j - x_i, a tensor product per contact (np.einsum(\"ca,cb->ab\", ...)), divided by the area.")
+    raise NotImplementedError("Love-Weber: the stress is the sample's average of force times lever arm")
 
 
 def compact_isotropic(x, r, box, pressure, kn=1.0e4, gain=0.3, speed=0.3, chunk=500, tol=0.05, max_chunks=2000):
@@ -92,7 +92,7 @@ def compact_isotropic(x, r, box, pressure, kn=1.0e4, gain=0.3, speed=0.3, chunk=
     """
     x = np.asarray(x, float)
     r = np.asarray(r, float)
-    raise NotImplementedError("with Simulation(scene) as sim: loop: u from the servo (sim.dt, current_box(sim)); set_wall_speed(sim, u); sim.step(chunk); p = np.mean(wall_pressures(sim)); e = sim.energies() (\"kinetic\", \"elastic\").")
+    raise NotImplementedError("push the walls in until the pressure reaches the target, then let the sample come to rest")
 
 
 def settle(x, r, width, gravity=10.0, kn=1.0e4, chunk=500, max_chunks=200):
@@ -110,4 +110,4 @@ def settle(x, r, width, gravity=10.0, kn=1.0e4, chunk=500, max_chunks=200):
              Wall.line((width, 0.0), (-1.0, 0.0))]
     scene = Scene(x=x, r=r, contact=Contact(kn=kn, restitution=0.2), walls=walls,
                   run=Run(gravity=(0.0, -gravity)))
-    raise NotImplementedError("with Simulation(scene) as sim: advance sim.step(chunk) at a time; sim.energies() gives \"kinetic\" and \"potential\" (which falls as grains descend).")
+    raise NotImplementedError("run until the grains are at rest under gravity")

@@ -24,18 +24,18 @@ def flow_rate(t, mass, lo=0.1, hi=0.6):
     """
     t = np.asarray(t, float)
     mass = np.asarray(mass, float)
-    raise NotImplementedError("select lo * mass[-1] <= mass <= hi * mass[-1]; np.polyfit(t, mass, 1)[0] is the slope.")
+    raise NotImplementedError("the steady part of a discharge is a straight line of mass against time")
 
 
 def beverloo_fit(D, W, d=1.0, g=9.81):
     """Fit Beverloo's law in 2D, W = C sqrt(g) (D - k d)^(3/2), to rates W at orifice widths D.
 
-    Returns (C, k). Hint of the lecture's physics: with the exponent 3/2 fixed, (W / sqrt(g))^(2/3)
-    is a straight line in D; its slope and where it crosses zero give C and k.
+    D: orifice widths (m), W: discharge rates, d: grain diameter (m), g (m/s^2). Returns (C, k),
+    k in grain diameters.
     """
     D = np.asarray(D, float)
     W = np.asarray(W, float)
-    raise NotImplementedError("y = (W / sqrt(g))^(2/3) = C^(2/3) (D - k d): np.polyfit(D, y, 1) gives slope a and intercept b; C = a^(3/2), k = -b / (a d).")
+    raise NotImplementedError("with the exponent fixed, a power of the rate is linear in the orifice width")
 
 
 def strong_network(fn):
@@ -45,7 +45,7 @@ def strong_network(fn):
     network, share of the total normal force they carry), two numbers in [0, 1].
     """
     fn = np.asarray(fn, float)
-    raise NotImplementedError("strong = fn > fn.mean().")
+    raise NotImplementedError("the strong network: the contacts carrying more than the average force")
 
 
 def repose_angle(x, r, x_from, x_to, bin_width=1.0):
@@ -57,4 +57,4 @@ def repose_angle(x, r, x_from, x_to, bin_width=1.0):
     """
     x = np.asarray(x, float)
     r = np.asarray(r, float)
-    raise NotImplementedError("bins = np.arange(x_from, x_to, bin_width); for each, the max of y + r over grains with x in the bin; keep the non-empty bins.")
+    raise NotImplementedError("the slope of the free surface, not of the whole heap")

@@ -32,7 +32,9 @@ def leapfrog(x0, v0, accel, dt, n_steps):
     t = dt * np.arange(n_steps + 1)
     x = np.empty((n_steps + 1,) + x0.shape)
     v = np.empty((n_steps + 1,) + x0.shape)
-    # HINT: start with the half step v_half = v0 + accel(x0) dt/2, then alternate drift and kick
+    # HINT: the velocity lives at half steps, so the first update of the velocity is only half a step
+    # HINT 2: kick with accel(x_k) dt between drifts; the velocity at a whole step is the mean of the two half-step velocities around it
+    # HINT 3: start with the half step v_half = v0 + accel(x0) dt/2, then alternate drift and kick
     ### BEGIN SOLUTION
     x[0], v[0] = x0, v0
     a = np.asarray(accel(x0), dtype=float)
@@ -85,7 +87,9 @@ class Leapfrog:
 
     @ti.func
     def drift(self, e: ti.template(), i, dt):
-        # HINT: v_est = v + a dt/2 (same for om_est), dx = v dt, dth = om dt, then x += dx
+        # HINT: drift moves the grain with the velocity it has now (a half-step one), and tells the dashpots its best guess of the velocity at this whole step
+        # HINT 2: that guess adds half a step of the last acceleration to the half-step velocity; the same for the rotation
+        # HINT 3: v_est = v + a dt/2 (same for om_est), dx = v dt, dth = om dt, then x += dx
         ### BEGIN SOLUTION
         e.v_est[i] = e.v[i] + 0.5 * dt * e.a[i]
         e.om_est[i] = e.om[i] + 0.5 * dt * e.al[i]
@@ -96,7 +100,9 @@ class Leapfrog:
 
     @ti.func
     def kick(self, e: ti.template(), i, acc, alpha, dt):
-        # HINT: store acc and alpha in e.a[i] and e.al[i], then v += acc dt and om += alpha dt
+        # HINT: the new forces are known: remember the accelerations and advance both velocities, translation and rotation
+        # HINT 2: a full step: each velocity changes by its acceleration times dt
+        # HINT 3: store acc and alpha in e.a[i] and e.al[i], then v += acc dt and om += alpha dt
         ### BEGIN SOLUTION
         e.a[i] = acc
         e.al[i] = alpha

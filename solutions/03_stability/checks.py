@@ -116,6 +116,14 @@ def check_scene(ex, rng):
                          what=f"scene_critical_dt ({what})", unit="s",
                          hint="the lightest grain sets the step (its normal mode with a wall or with the next "
                               "lightest grain), and with kt close to kn the tangential mode sqrt(3 kt / m*) is faster"))
+    # the smallest scenes: one grain in a box (no pair), two grains and no walls (no wall mode)
+    one, two = m[:1], m[:2]
+    out.append(close(ex.scene_critical_dt(one, 1.0e5, walls=True), _scene_reference(one, 1.0e5, None, 0.0, True),
+                     rel=1e-6, what="scene_critical_dt (a single grain between walls)", unit="s",
+                     hint="one grain has no partner grain: only its mode against a wall counts"))
+    out.append(close(ex.scene_critical_dt(two, 1.0e5, walls=False), _scene_reference(two, 1.0e5, None, 0.0, False),
+                     rel=1e-6, what="scene_critical_dt (two grains, no walls)", unit="s",
+                     hint="two grains and no wall: the pair's mode, with the reduced mass of the two"))
     return all_of(*out)
 
 

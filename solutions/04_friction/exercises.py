@@ -32,7 +32,9 @@ class CoulombSpring:
         stiffness, dashpot, friction coefficient. Returns (F_t, new delta_t)."""
         ft = 0.0
         d_new = 0.0
-        # HINT: d_new = delta_t + du_t; ft = -kt d_new - gamma_t v_t; cap |ft| at mu max(f_n, 0) and hold the spring there
+        # HINT: a tangential spring that slips: it stretches with the contact's tangential motion until its force reaches the Coulomb bound
+        # HINT 2: a trial force from the stretched spring and its dashpot; above mu F_n (no friction without a normal force) cap it, and shorten the spring to match
+        # HINT 3: d_new = delta_t + du_t; ft = -kt d_new - gamma_t v_t; cap |ft| at mu max(f_n, 0) and hold the spring there
         ### BEGIN SOLUTION
         d_new = delta_t + du_t
         ft = -kt * d_new - gamma_t * v_t
@@ -48,7 +50,9 @@ def sliding_on_incline(theta, mu, r, g=9.81):
     """A disk of radius r on an incline at angle theta (radians) that slides (mu < tan(theta)/3):
     returns (a, alpha), the acceleration of its centre down the slope and the magnitude of its
     angular acceleration."""
-    # HINT: friction mu N with N = m g cos(theta) slows the centre and spins the disk: I alpha = r mu N, I = m r^2/2
+    # HINT: a sliding disk feels the whole kinetic friction, which slows its centre and spins it
+    # HINT 2: Newton along the slope for the centre, and the friction force's torque about the centre for the spin
+    # HINT 3: friction mu N with N = m g cos(theta) slows the centre and spins the disk: I alpha = r mu N, I = m r^2/2
     ### BEGIN SOLUTION
     a = g * (math.sin(theta) - mu * math.cos(theta))
     alpha = 2.0 * mu * g * math.cos(theta) / r
@@ -64,7 +68,9 @@ def oblique_impact(v_n, v_t, e, mu):
     The normal impulse is J_n = m (1 + e) v_n. If the contact slides all through the impact
     (v_t > 3 mu (1 + e) v_n) friction gives the impulse mu J_n; otherwise the contact point
     stops sliding and the disk leaves rolling (v_t' = r |omega'|)."""
-    # HINT: sliding: dv_t = mu (1+e) v_n and domega_r = 2 mu (1+e) v_n (I = m r^2 / 2); else the disk leaves rolling
+    # HINT: during the impact friction acts as an impulse, at most mu times the normal impulse
+    # HINT 2: the normal impulse is m (1 + e) v_n; if less friction would already stop the contact point sliding, the impulse is only that much
+    # HINT 3: sliding: dv_t = mu (1+e) v_n and domega_r = 2 mu (1+e) v_n (I = m r^2 / 2); else the disk leaves rolling
     ### BEGIN SOLUTION
     jt = mu * (1.0 + e) * v_n
     if v_t <= 3.0 * jt:

@@ -26,7 +26,9 @@ def incline_motion(theta, mu, r, g=9.81):
     """A disk of radius r released on an incline at angle theta (radians), friction mu.
     Returns (a, alpha, rolls): the acceleration of its centre down the slope, the magnitude of
     its angular acceleration, and whether it rolls without sliding."""
-    # HINT: rolls when mu >= tan(theta)/3: a = (2/3) g sin(theta), alpha = a / r; else it slides (lesson 4)
+    # HINT: first decide: can friction keep the contact point at rest?
+    # HINT 2: rolling without sliding needs a friction force (1/3) m g sin(theta); it is available while below mu m g cos(theta)
+    # HINT 3: rolls when mu >= tan(theta)/3: a = (2/3) g sin(theta), alpha = a / r; else it slides (lesson 4)
     ### BEGIN SOLUTION
     if mu >= math.tan(theta) / 3.0:
         a = 2.0 / 3.0 * g * math.sin(theta)
@@ -51,7 +53,9 @@ class RollingSpring:
         Returns (M_r, the rolling moment on grain i, and the new theta_r)."""
         m = 0.0
         th = 0.0
-        # HINT: th = theta_r + dtheta; m = -k_r th; cap |m| at mu_roll r_eff max(f_n, 0) and hold th = -m / k_r there
+        # HINT: the same slipping spring as Coulomb friction, for the relative rotation and a moment
+        # HINT 2: a trial moment from the rolling spring; cap it at mu_roll r_eff F_n and hold the spring at the cap
+        # HINT 3: th = theta_r + dtheta; m = -k_r th; cap |m| at mu_roll r_eff max(f_n, 0) and hold th = -m / k_r there
         ### BEGIN SOLUTION
         th = theta_r + dtheta
         m = -k_r * th
@@ -66,7 +70,9 @@ class RollingSpring:
 def stopping_distance(v0, mu_roll, g=9.81):
     """Distance a disk rolling without sliding at speed v0 on flat ground travels before rolling
     resistance stops it (moment mu_roll r m g opposing the rotation)."""
-    # HINT: m a = F and I alpha = r F - mu_roll r m g with a = -r alpha give a = -(2/3) mu_roll g
+    # HINT: the rolling-resistance moment slows both the translation and the rotation of a disk that keeps rolling
+    # HINT 2: Newton for the centre and for the rotation, tied by rolling (a = -r alpha), give a; then v0^2 = 2 |a| d
+    # HINT 3: m a = F and I alpha = r F - mu_roll r m g with a = -r alpha give a = -(2/3) mu_roll g
     ### BEGIN SOLUTION
     decel = 2.0 / 3.0 * mu_roll * g
     return v0 ** 2 / (2.0 * decel)

@@ -50,7 +50,9 @@ def contact_forces(x, v, r, kn, gamma_n):
     n = len(r)
     F = np.zeros((n, 2))
     P = 0.0
-    # HINT: for j > i: d = x[j] - x[i], delta_n = |d| - r_i - r_j, n_ij = d/|d|, d(delta_n)/dt = (v[j] - v[i]).n_ij; F_n pushes j along +n_ij and i along -n_ij.
+    # HINT: visit each pair once, compute its overlap and closing speed, and give the two grains opposite forces
+    # HINT 2: the normal is the unit vector from i to j; the overlap is the distance minus the radii; the dashpot reads the normal component of the relative velocity
+    # HINT 3: for j > i: d = x[j] - x[i], delta_n = |d| - r_i - r_j, n_ij = d/|d|, d(delta_n)/dt = (v[j] - v[i]).n_ij; F_n pushes j along +n_ij and i along -n_ij.
     ### BEGIN SOLUTION
     for i in range(n):
         for j in range(i + 1, n):
@@ -76,7 +78,9 @@ def energies(x, v, r, m, kn, L):
     """
     x = np.asarray(x, float)
     v = np.asarray(v, float)
-    # HINT: each pair once (j > i); a wall contact stores k_n delta_n^2 / 2 too.
+    # HINT: kinetic energy of every grain plus the elastic energy stored in every contact, between grains and with the walls
+    # HINT 2: k_n delta_n^2 / 2 per overlap
+    # HINT 3: each pair once (j > i); a wall contact stores k_n delta_n^2 / 2 too.
     ### BEGIN SOLUTION
     kinetic = 0.5 * float(np.sum(m * np.einsum("ij,ij->i", v, v)))
     elastic = 0.0
@@ -109,7 +113,9 @@ def run_box(x0, v0, r, m, kn, gamma_n, L, dt, steps, every=10):
     x = np.array(x0, float)
     v = np.array(v0, float)
     m = np.asarray(m, float)
-    # HINT: keep v as v_{k+1/2} between steps; record energies with the whole-step velocity; add the walls' power to the dissipation.
+    # HINT: lesson 1's leapfrog, with your contact_forces as the force
+    # HINT 2: half-step velocities between steps; the whole-step velocity for the energies; the dissipated energy grows by the dashpots' power times dt
+    # HINT 3: keep v as v_{k+1/2} between steps; record energies with the whole-step velocity; add the walls' power to the dissipation.
     ### BEGIN SOLUTION
     def accel(x, v):
         fc, pc = contact_forces(x, v, r, kn, gamma_n)

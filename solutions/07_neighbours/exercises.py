@@ -45,7 +45,9 @@ def grid_pairs(x, r, skin):
     x = np.asarray(x, float)
     r = np.asarray(r, float)
     n = len(r)
-    # HINT: h = 2 r_max + skin; cell of grain i = floor(x_i / h) (both axes); gather the grains of each cell in a dict; test grain i against the grains j > i of the 3 x 3 block of cells around its own.
+    # HINT: cut the box into cells so that neighbours can only sit in the same or in adjacent cells
+    # HINT 2: the cell side must be the largest possible neighbour distance; then visit the 3 x 3 cells around each grain's own
+    # HINT 3: h = 2 r_max + skin; cell of grain i = floor(x_i / h) (both axes); gather the grains of each cell in a dict; test grain i against the grains j > i of the 3 x 3 block of cells around its own.
     ### BEGIN SOLUTION
     h = 2.0 * r.max() + skin
     cell = np.floor(x / h).astype(np.int64)
@@ -80,7 +82,9 @@ def sweep_and_prune(x, r, skin):
     """
     x = np.asarray(x, float)
     r = np.asarray(r, float)
-    # HINT: sort the grains by the lower end of their x interval; for grain k in that order, the grains whose interval starts before k's ends are its x-neighbours (np.searchsorted finds where); then test y, then the distance.
+    # HINT: two disks can be neighbours only if their intervals overlap on x and on y
+    # HINT 2: each interval reaches r + skin/2 on both sides of the centre; sort by where the intervals start, then sweep
+    # HINT 3: sort the grains by the lower end of their x interval; for grain k in that order, the grains whose interval starts before k's ends are its x-neighbours (np.searchsorted finds where); then test y, then the distance.
     ### BEGIN SOLUTION
     half = r + 0.5 * skin
     lo, hi = x[:, 0] - half, x[:, 0] + half
@@ -123,7 +127,9 @@ class GridSearch(Grid):
     @ti.func
     def visit(self, e: ti.template(), i, fill: ti.template(), base):
         cnt = 0
-        # HINT: loop over the 3 x 3 block of cells around e.cell[i] (for o in range(9): ox, oy = o % 3 - 1, o // 3 - 1), over the slots of each cell's bucket, and keep j > i, in that cell, near i.
+        # HINT: the engine has binned the grains: look in the grain's own cell and in its neighbours
+        # HINT 2: the 9 cells around e.cell[i], the slots of each one's bucket; a bucket may hold grains of other cells (hash collisions)
+        # HINT 3: loop over the 3 x 3 block of cells around e.cell[i] (for o in range(9): ox, oy = o % 3 - 1, o // 3 - 1), over the slots of each cell's bucket, and keep j > i, in that cell, near i.
         ### BEGIN SOLUTION
         ci = e.cell[i]
         for o in range(9):          # a loop rather than 9 unrolled copies: faster to compile
@@ -148,7 +154,9 @@ def safe_rebuild_interval(v_max, dt, skin):
 
     Raise ValueError (saying what to change) when even n_v = 1 is not safe.
     """
-    # HINT: in n steps two grains can close their gap by at most 2 v_max dt n (both move).
+    # HINT: the list stays valid while no gap wider than the skin can have closed
+    # HINT 2: the worst case: two grains head on, both at v_max
+    # HINT 3: in n steps two grains can close their gap by at most 2 v_max dt n (both move).
     ### BEGIN SOLUTION
     closing = 2.0 * v_max * dt
     n_v = math.floor(skin / closing)

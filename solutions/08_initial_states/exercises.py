@@ -24,7 +24,9 @@ def grid_packing(r, box):
     """
     r = np.asarray(r, float)
     x0, y0, x1, y1 = box
-    # HINT: pitch d = 2 max(r); sites at x0 + d/2 + a d (a = 0, 1, ... while the site fits), same in y.
+    # HINT: a square lattice whose pitch fits the largest grain
+    # HINT 2: the pitch is the largest diameter; the first site sits half a pitch from the walls
+    # HINT 3: pitch d = 2 max(r); sites at x0 + d/2 + a d (a = 0, 1, ... while the site fits), same in y.
     ### BEGIN SOLUTION
     d = 2.0 * r.max()
     nx = int(math.floor((x1 - x0) / d + 1e-12))
@@ -45,7 +47,9 @@ def hex_lattice(radius, box):
     """
     x0, y0, x1, y1 = box
     r = float(radius)
-    # HINT: row k sits at y = y0 + r + k sqrt(3) r; odd rows start at x0 + 2 r, even ones at x0 + r; keep the centres within r of no wall.
+    # HINT: rows of touching disks, every other row shifted by a radius
+    # HINT 2: rows sqrt(3) r apart; keep every disk inside the box
+    # HINT 3: row k sits at y = y0 + r + k sqrt(3) r; odd rows start at x0 + 2 r, even ones at x0 + r; keep the centres within r of no wall.
     ### BEGIN SOLUTION
     pts = []
     k = 0
@@ -67,7 +71,9 @@ def rsa(radius, L, attempts, seed=0):
     accepted_at (n,) the index of the attempt that placed each one.
     """
     rng = np.random.default_rng(seed)
-    # HINT: draw all positions at once; for speed keep the placed disks in square cells of side >= 2 r (a dict), and test a candidate only against the 3 x 3 cells around it, wrapping the cell indices (modulo) and the distances (d - L round(d / L)).
+    # HINT: accept a random position when it overlaps no disk accepted before, distances taken across the periodic edges
+    # HINT 2: the minimum image d - L round(d / L); to go fast, cells at least one diameter wide
+    # HINT 3: draw all positions at once; for speed keep the placed disks in square cells of side >= 2 r (a dict), and test a candidate only against the 3 x 3 cells around it, wrapping the cell indices (modulo) and the distances (d - L round(d / L)).
     ### BEGIN SOLUTION
     pts = rng.uniform(0.0, L, (attempts, 2))
     m = max(1, int(L // (2.0 * radius)))      # cells per side, each at least one diameter wide
@@ -108,7 +114,9 @@ def drop_height(xc, r, x_pile, r_pile):
     """
     x_pile = np.asarray(x_pile, float).reshape(-1, 2)
     r_pile = np.asarray(r_pile, float)
-    # HINT: on the floor: y = r. On pile disk j, when |xc - x_j| < r + r_j: y = y_j + sqrt((r + r_j)^2 - (xc - x_j)^2). It stops at the highest of these.
+    # HINT: a falling disk stops at the first obstacle below it: the floor or a disk of the pile
+    # HINT 2: touching disk j their centres are r + r_j apart; with the horizontal offset known, Pythagoras gives the height
+    # HINT 3: on the floor: y = r. On pile disk j, when |xc - x_j| < r + r_j: y = y_j + sqrt((r + r_j)^2 - (xc - x_j)^2). It stops at the highest of these.
     ### BEGIN SOLUTION
     y = r
     dx = xc - x_pile[:, 0]
@@ -127,7 +135,9 @@ def deposit(radii, width, seed=0):
     """
     rng = np.random.default_rng(seed)
     radii = np.asarray(radii, float)
-    # HINT: one rng.uniform(r, width - r) per grain, in order; drop_height against the grains already placed.
+    # HINT: drop the grains one by one, at random abscissas
+    # HINT 2: each one lands, with drop_height, on those already placed
+    # HINT 3: one rng.uniform(r, width - r) per grain, in order; drop_height against the grains already placed.
     ### BEGIN SOLUTION
     x = np.zeros((len(radii), 2))
     for k, r in enumerate(radii):

@@ -24,7 +24,9 @@ def flow_rate(t, mass, lo=0.1, hi=0.6):
     """
     t = np.asarray(t, float)
     mass = np.asarray(mass, float)
-    # HINT: select lo * mass[-1] <= mass <= hi * mass[-1]; np.polyfit(t, mass, 1)[0] is the slope.
+    # HINT: the steady part of a discharge is a straight line of mass against time
+    # HINT 2: keep only the records between fractions lo and hi of the final mass, and fit a line
+    # HINT 3: select lo * mass[-1] <= mass <= hi * mass[-1]; np.polyfit(t, mass, 1)[0] is the slope.
     ### BEGIN SOLUTION
     sel = (mass >= lo * mass[-1]) & (mass <= hi * mass[-1])
     if sel.sum() < 3:
@@ -37,12 +39,14 @@ def flow_rate(t, mass, lo=0.1, hi=0.6):
 def beverloo_fit(D, W, d=1.0, g=9.81):
     """Fit Beverloo's law in 2D, W = C sqrt(g) (D - k d)^(3/2), to rates W at orifice widths D.
 
-    Returns (C, k). Hint of the lecture's physics: with the exponent 3/2 fixed, (W / sqrt(g))^(2/3)
-    is a straight line in D; its slope and where it crosses zero give C and k.
+    D: orifice widths (m), W: discharge rates, d: grain diameter (m), g (m/s^2). Returns (C, k),
+    k in grain diameters.
     """
     D = np.asarray(D, float)
     W = np.asarray(W, float)
-    # HINT: y = (W / sqrt(g))^(2/3) = C^(2/3) (D - k d): np.polyfit(D, y, 1) gives slope a and intercept b; C = a^(3/2), k = -b / (a d).
+    # HINT: with the exponent fixed, a power of the rate is linear in the orifice width
+    # HINT 2: W^(2/3) is a line in D: its slope gives C, and where it crosses zero gives k, in grain diameters
+    # HINT 3: y = (W / sqrt(g))^(2/3) = C^(2/3) (D - k d): np.polyfit(D, y, 1) gives slope a and intercept b; C = a^(3/2), k = -b / (a d).
     ### BEGIN SOLUTION
     y = (W / math.sqrt(g)) ** (2.0 / 3.0)
     a, b = np.polyfit(D, y, 1)
@@ -57,7 +61,9 @@ def strong_network(fn):
     network, share of the total normal force they carry), two numbers in [0, 1].
     """
     fn = np.asarray(fn, float)
-    # HINT: strong = fn > fn.mean().
+    # HINT: the strong network: the contacts carrying more than the average force
+    # HINT 2: the share of contacts above the mean, and the share of the total force they carry
+    # HINT 3: strong = fn > fn.mean().
     ### BEGIN SOLUTION
     strong = fn > fn.mean()
     return float(np.mean(strong)), float(fn[strong].sum() / fn.sum())
@@ -73,7 +79,9 @@ def repose_angle(x, r, x_from, x_to, bin_width=1.0):
     """
     x = np.asarray(x, float)
     r = np.asarray(r, float)
-    # HINT: bins = np.arange(x_from, x_to, bin_width); for each, the max of y + r over grains with x in the bin; keep the non-empty bins.
+    # HINT: the slope of the free surface, not of the whole heap
+    # HINT 2: bin the flank along x, take the top of each bin, fit a line
+    # HINT 3: bins = np.arange(x_from, x_to, bin_width); for each, the max of y + r over grains with x in the bin; keep the non-empty bins.
     ### BEGIN SOLUTION
     edges = np.arange(x_from, x_to + 1e-12, bin_width)
     xs, ys = [], []
