@@ -92,11 +92,25 @@ def _python_path() -> str:
     return os.pathsep.join(dict.fromkeys([root] + extra))
 
 
+STALE_LOCK_S = 120.0              # Taichi holds its cache lock for well under a second
+
+
 def taichi_cache() -> str:
-    """The offline cache of compiled kernels the children share (written by Taichi itself only:
-    a student's code cannot write outside its scratch folder)."""
-    return os.environ.get("TI_OFFLINE_CACHE_FILE_PATH") or os.path.join(
-        os.path.expanduser("~"), ".cache", "taichi", "ticache")
+    """The offline cache of compiled kernels the grading children share: DEMLAB_GRADING_TICACHE, or
+    ~/.cache/demlab/grading-ticache, apart from the user's own Taichi cache. Only Taichi writes it
+    (a student's code cannot write outside its scratch folder). A child killed while Taichi held the
+    cache's lock leaves the lock file behind, which would stop every later write: one older than
+    STALE_LOCK_S is removed."""
+    path = os.environ.get("DEMLAB_GRADING_TICACHE") or os.path.join(
+        os.path.expanduser("~"), ".cache", "demlab", "grading-ticache")
+    os.makedirs(path, exist_ok=True)
+    lock = os.path.join(path, "ticache.lock")
+    try:
+        if time.time() - os.path.getmtime(lock) > STALE_LOCK_S:
+            os.remove(lock)
+    except OSError:
+        pass
+    return path
 
 
 class _Drain(threading.Thread):
@@ -217,7 +231,7 @@ class Sandbox:
             if self.proc.poll() is None:
                 try:
                     channel.send(self.wfd, {"op": "exit"})
-                    self.proc.wait(timeout=15)
+                    self.proc.wait(timeout=30)
                 except (OSError, subprocess.TimeoutExpired, channel.ChannelError):
                     pass
             self._kill()
