@@ -13,8 +13,8 @@ Run it as it is on a machine with a GPU (CUDA, Vulkan or Metal through Taichi):
 2. Correctness: the engine tests (free fall, contact laws, friction, conservation, broad phases,
    checkpoints) run with every scene on the GPU (benchmarks/gpu_pytest_plugin.py maps the arch).
 
-Without a GPU, Taichi falls back to the CPU: the script says so ("no GPU") and runs the CPU rows
-only. `--tiny` is the CI path: a 600-grain slice, 30 steps, the CPU rows, the GPU probe, and one
+Without a GPU (demlab.runtime.probe_gpu, in a child process), the script says so ("no GPU") and
+runs the CPU rows only. `--tiny` is the CI path: a 600-grain slice, 30 steps, the CPU rows, the GPU probe, and one
 engine test through the plugin (tests/test_bench_gpu.py runs it).
 """
 from __future__ import annotations
@@ -27,7 +27,7 @@ import subprocess
 import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-CPU_BACKENDS = ("x64", "arm64")
+sys.path.insert(0, ROOT)            # this checkout's demlab, as the child processes get it
 ENGINE_TESTS = ["tests/test_engine_motion.py", "tests/test_engine_contact.py", "tests/test_engine_friction.py",
                 "tests/test_engine_conservation.py", "tests/test_engine_broadphase.py",
                 "tests/test_engine_checkpoint.py"]
@@ -54,14 +54,12 @@ def _python(code: str, timeout: float) -> tuple[dict | None, str]:
     return None, (out.stderr or out.stdout)[-800:]
 
 
-def probe_gpu(timeout: float = 300.0) -> dict:
-    """Which backend Taichi gives for arch = gpu here: {"backend": name, "gpu": bool}."""
-    res, err = _python("import json; from demlab import runtime; b = runtime.init('gpu'); "
-                       "print('RESULT', json.dumps(dict(backend=b)))", timeout)
-    if res is None:
-        return dict(backend=None, gpu=False, error=err)
-    res["gpu"] = res["backend"] not in CPU_BACKENDS
-    return res
+def probe_gpu() -> dict:
+    """Whether Taichi finds a GPU here (demlab's probe, in a child process): {"gpu": bool, "backend": name
+    or the reason there is none}."""
+    from demlab import runtime
+    usable, what = runtime.probe_gpu(use_cache=False)
+    return dict(gpu=usable, backend=what)
 
 
 def gpu_name() -> str | None:
@@ -115,11 +113,10 @@ def main(argv=None) -> int:
     sizes, steps, tests = a.sizes, a.steps, ENGINE_TESTS
     if a.tiny:
         sizes, steps, tests = [600], 30, [TINY_TEST]
-    gpu = probe_gpu(min(a.timeout, 300.0))
+    gpu = probe_gpu()
     gpu["name"] = gpu_name()
     print(f"GPU: {gpu['backend']} ({gpu['name'] or 'name unknown'})" if gpu["gpu"] else
-          f"no GPU: Taichi's arch = gpu gives {gpu['backend']!r} (the CPU){' ' + gpu['error'] if 'error' in gpu else ''}; "
-          f"GPU rows and GPU tests skipped", flush=True)
+          f"no GPU: {gpu['backend']}; GPU rows and GPU tests skipped", flush=True)
     archs = (["gpu"] if gpu["gpu"] else []) + ([] if a.no_cpu else ["cpu"])
     rows = []
     for n in sizes:

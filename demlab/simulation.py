@@ -33,8 +33,6 @@ from .scene import Scene
 # (benchmarks/bench_engine.py), one thread without launch overhead beats two threads with it up
 # to some 20k grains (10k: 0.75 ms/step serial, 1.03 ms/step parallel)
 SERIAL_BELOW = 20000
-#: Taichi's names of CPU backends (runtime.backend()); anything else is a GPU
-CPU_BACKENDS = ("x64", "arm64")
 
 
 def _next_pow2(k: int) -> int:
@@ -83,7 +81,7 @@ class Simulation:
         self.mode = mode
         if mode == "auto":
             # serial is one thread: on a GPU only for a deterministic run
-            on_cpu = runtime.backend() in CPU_BACKENDS
+            on_cpu = runtime.backend() in runtime.CPU_BACKENDS
             self.mode = "serial" if (scene.run.deterministic or (on_cpu and (self.n < SERIAL_BELOW or
                                                                               runtime.threads() == 1))) else "parallel"
         if self.mode not in ("serial", "parallel"):
