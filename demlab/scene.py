@@ -402,10 +402,16 @@ def _csv_fields(line: str) -> list:
 
 
 def _fixed_mask(fixed, n):
-    a = np.asarray(fixed)
+    try:
+        a = np.asarray(fixed)
+    except ValueError:      # ragged lists
+        raise SceneError("particles.fixed must be a list of grain indices or of true/false flags (one per grain)") from None
+    if a.ndim == 1 and a.size == 0:
+        return np.zeros(n, bool)        # fixed = []: none
     if a.dtype == bool:
         if a.shape != (n,):
-            raise SceneError(f"particles.fixed: {a.shape[0]} flags for {n} grains; fix: one flag per grain, or a list of indices")
+            got = "a single flag" if a.ndim == 0 else f"flags of shape {a.shape}"
+            raise SceneError(f"particles.fixed: {got} for {n} grains; fix: one flag per grain, or a list of indices")
         return a.copy()
     if a.dtype.kind not in "iu":
         raise SceneError("particles.fixed must be a list of grain indices or of true/false flags (one per grain)")
