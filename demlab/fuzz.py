@@ -37,7 +37,15 @@ BASE = {
     "walls": [{"point": [0.0, 0.0], "normal": [0.0, 1.0]}],
     "run": {"gravity": [0.0, -9.81], "dt": 1.0e-4, "steps": 50},
 }
+BASE_PACKING = {
+    "name": "fuzz-packing",
+    "packing": {"method": "random", "n": 20, "radius": [0.3, 0.4], "box": [0.0, 0.0, 6.0, 6.0], "seed": 1},
+    "contact": {"kn": 1.0e4, "restitution": 0.5},
+    "run": {"gravity": [0.0, -9.81], "dt": 1.0e-4, "steps": 50},
+}
 PARTICLE_KEYS = ("x", "r", "v", "omega", "density", "fixed", "file")
+PACKING_KEYS = ("method", "n", "radius", "box", "seed", "fraction", "saturate", "container", "lattice", "variant",
+                "size")
 # values that have broken parsers before: wrong types, non-finite, extreme, empty, nested
 HOSTILE = ["0.5", "", "gpu", "grid", 0, -1, 1, 3, 2 ** 63 - 1, -(2 ** 63), 0.0, -0.0, 2.5, 1e-300, -1e-300,
            1e18, 1e150, 1e300, -1e300, 1.7976931348623157e308, math.inf, -math.inf, math.nan, True, False,
@@ -59,19 +67,24 @@ def valid_value(key, rnd: random.Random):
     return {"(0, 1]": rnd.uniform(0.05, 1.0), "(0, 1)": rnd.uniform(0.05, 0.95)}.get(key.range, rnd.uniform(0.01, 10.0))
 
 
-def mutate(rnd: random.Random, base: dict = BASE) -> dict:
-    """A copy of `base` with one to three keys broken (or a table dropped or replaced)."""
-    d = copy.deepcopy(base)
+def mutate(rnd: random.Random, base: dict | None = None) -> dict:
+    """A copy of `base` (default: BASE, or one time in four BASE_PACKING) with one to three keys
+    broken (or a table dropped or replaced)."""
+    d = copy.deepcopy(base if base is not None else BASE_PACKING if rnd.random() < 0.25 else BASE)
     for _ in range(rnd.randint(1, 3)):
+        if "packing" in d and isinstance(d["packing"], dict) and rnd.random() < 0.5:
+            d["packing"][rnd.choice(PACKING_KEYS)] = rnd.choice(HOSTILE)
+            continue
         what = rnd.random()
         if what < 0.1:
-            d.pop(rnd.choice(["particles", "contact", "walls", "run"]), None)
+            d.pop(rnd.choice(["particles", "packing", "contact", "walls", "run"]), None)
             continue
         if what < 0.15:
             d[rnd.choice(["particles", "contact", "run"])] = rnd.choice(HOSTILE)
             continue
         if what < 0.3:
-            table, key = "particles", rnd.choice(PARTICLE_KEYS)
+            table, key = ("packing", rnd.choice(PACKING_KEYS)) if "packing" in d else \
+                ("particles", rnd.choice(PARTICLE_KEYS))
         else:
             table = rnd.choice(sorted(SCHEMA))
             key = rnd.choice(sorted(SCHEMA[table]))
