@@ -18,30 +18,86 @@ with every loop parallel (large scenes). Both stop cleanly on a halt (a fault, a
 host-side rebuild) and leave a state from which the host resumes.
 """
 
+import enum
 from dataclasses import dataclass
 
 import numpy as np
 import taichi as ti
 
 from .contact import ContactLaw
-from .contact import damping as dmp
+from .contact.geometry import contact_geometry, geometry_type, wall_gap
 from . import history, neighbors
 
-# halt codes (st[HALT]); below 10 the host resumes after acting, from 10 on it raises
-OK, HOST_REBUILD, OVERFLOW, REBUILD = 0, 1, 2, 3
-TUNNEL, OVERLAP, NAN, FAR = 10, 11, 12, 13
-HALT_NAMES = {TUNNEL: "tunnel", OVERLAP: "overlap", NAN: "nan", FAR: "far"}
 
+class Halt(enum.IntEnum):
+    """Why a kernel stopped (st[HALT]). Below FATAL the host acts and resumes; from FATAL on it raises."""
+    OK = 0
+    HOST_REBUILD = 1     # a host-side broad phase must build the list
+    OVERFLOW = 2         # the pair list is full: the host grows it
+    REBUILD = 3          # a parallel step waits for its rebuild kernel
+    TUNNEL = 10          # a grain moved more than tunnel_fraction r in one step
+    OVERLAP = 11         # an overlap beyond overlap_limit r
+    NAN = 12             # a position or an acceleration is not finite
+    FAR = 13             # a grain left the grid's range
+
+
+FATAL = Halt.TUNNEL
+OK, HOST_REBUILD, OVERFLOW, REBUILD, TUNNEL, OVERLAP, NAN, FAR = (int(h) for h in Halt)
+
+
+class Status(enum.IntEnum):
+    """Slots of the int status field st."""
+    N = 0            # grains
+    NW = 1           # walls
+    NV = 2           # rebuild every NV steps (n_v)
+    STEP = 3         # whole steps done
+    LAST = 4         # the step the list was last built for
+    STAGE = 5        # 0: before the drift, 1: after (a halted step resumes where it stopped)
+    HALT = 6         # a Halt code
+    G1 = 7           # grains of the first fault (G2 = -1 - w for wall w)
+    G2 = 8
+    NPAIRS = 9       # pairs listed
+    NEED = 10        # this step rebuilds the list
+    NBUILD = 11      # rebuilds done
+    OVF = 12         # pairs needed when the list overflowed
+    NFAULT = 13      # faults seen in this step (only the first is kept)
+    FORCE = 14       # rebuild at the next step whatever the motion
+    MOVED = 15       # a grain or a wall moved more than skin / 2
+    PRIME = 16       # the first force pass (t = 0) is running
+
+
+class Real(enum.IntEnum):
+    """Slots of the f64 status field sf."""
+    DT = 0           # the time step
+    HVAL = 1         # the value measured at the first fault
+
+
+class Slot(enum.IntEnum):
+    """The engine's own slots of the parameter field prm; the contact law's follow (LAW_FIRST on)."""
+    GX = 0
+    GY = 1
+    SKIN = 2
+    TUNNELF = 3      # largest step length / radius
+    OVERLAPF = 4     # largest overlap / smaller radius
+    H = 5            # grid cell side
+    START = 6        # the integrator's start factor (v_1/2 = v_0 + START dt a_0)
+
+
+LAW_FIRST = len(Slot)
 SCAN_BLOCK = 1024
+
+
+@ti.func
+def is_finite(value):
+    """False for NaN (every comparison with it is false) and for +-inf or a value beyond 1e300."""
+    return ti.abs(value) < 1e300
 
 
 @dataclass(frozen=True)
 class Config:
     """Static choices the kernels are compiled with. Everything else is a runtime parameter."""
 
-    law: ContactLaw
-    damping: int            # damping mode of the normal dashpot (contact/damping.py)
-    tdamping: int           # NONE, CONSTANT or MASS for the tangential dashpot
+    law: ContactLaw         # complete: its dashpots taken from the scene (ContactLaw.complete)
     integrator: object
     broadphase: object
     walls: bool
@@ -58,7 +114,7 @@ class Config:
         return self.law.rolling is not None
 
     def key(self):
-        return (self.law.key(), self.damping, self.tdamping, type(self.integrator), id(type(self.integrator)),
+        return (self.law.key(), type(self.integrator), id(type(self.integrator)),
                 getattr(self.integrator, "cache_key", None), type(self.broadphase),
                 getattr(self.broadphase, "cache_key", None), self.walls, self.gravity, self.precision, self.energy)
 
@@ -73,12 +129,11 @@ class Config:
 
 @ti.data_oriented
 class Engine:
-    # int status slots (st) and float slots (sf)
-    N, NW, NV, STEP, LAST, STAGE, HALT, G1, G2, NPAIRS, NEED, NBUILD, OVF, NFAULT, FORCE, MOVED, PRIME = range(17)
-    DT, HVAL = range(2)
-    # parameter slots (prm)
-    KN, CN, KT, CT, MU, MUR, KR, GX, GY, SKIN, TUNNELF, OVERLAPF, H, START = range(14)
-    # halt codes, for the modules whose @ti.func receive the engine
+    # the slots as attributes, for the modules whose @ti.func receive the engine (e.st[e.N])
+    N, NW, NV, STEP, LAST, STAGE, HALT, G1, G2, NPAIRS, NEED, NBUILD, OVF, NFAULT, FORCE, MOVED, PRIME = \
+        (int(s) for s in Status)
+    DT, HVAL = (int(s) for s in Real)
+    GX, GY, SKIN, TUNNELF, OVERLAPF, H, START = (int(s) for s in Slot)
     H_OVERFLOW, H_FAR = OVERFLOW, FAR
 
     def __init__(self, cfg: Config, N: int, P: int, C: int, W: int):
@@ -86,13 +141,15 @@ class Engine:
         self.law, self.integ, self.bp = cfg.law, cfg.integrator, cfg.broadphase
         fp = ti.f64 if cfg.precision == "f64" else ti.f32
         self.fp = fp
+        self.Geometry = geometry_type(fp)
+        self.n_params = LAW_FIRST + self.law.bind(LAW_FIRST)
         fb = ti.FieldsBuilder()
         vec = lambda: ti.Vector.field(2, fp)
         sca = lambda: ti.field(fp)
         self.st, self.sf, self.prm = ti.field(ti.i32), ti.field(ti.f64), ti.field(fp)
         fb.dense(ti.i, 24).place(self.st)
         fb.dense(ti.i, 8).place(self.sf)
-        fb.dense(ti.i, 16).place(self.prm)
+        fb.dense(ti.i, self.n_params).place(self.prm)
         # grains: what the pair loop reads of a partner sits together (one or two cache lines)
         self.x, self.v_est, self.dx, self.x_ref, self.v, self.a = vec(), vec(), vec(), vec(), vec(), vec()
         self.om, self.al, self.om_est, self.dth = sca(), sca(), sca(), sca()
@@ -113,12 +170,9 @@ class Engine:
             fb.dense(ti.i, N).place(self.wnear)
             self.wfn, self.wft = sca(), sca()
             fb.dense(ti.i, N * W).place(self.wfn, self.wft)
-            if cfg.friction:
-                self.wdt = sca()
-                fb.dense(ti.i, N * W).place(self.wdt)
-            if cfg.rolling:
-                self.wdr = sca()
-                fb.dense(ti.i, N * W).place(self.wdr)
+            self.wall_hist = [sca() for _ in self.law.history_names]     # the law's history, per (grain, wall)
+            for f in self.wall_hist:
+                fb.dense(ti.i, N * W).place(f)
         # grid buckets (broadphase/grid.py)
         if self.bp.name == "grid":
             self.cell = ti.Vector.field(2, ti.i32)
@@ -228,7 +282,7 @@ class Engine:
                 lim = self.prm[Engine.TUNNELF] * self.r[i]
                 if step2 > lim * lim:
                     self.fault(TUNNEL, i, -1, ti.sqrt(step2) / self.r[i])
-                if not (ti.abs(self.x[i][0]) < 1e300 and ti.abs(self.x[i][1]) < 1e300):
+                if not (is_finite(self.x[i][0]) and is_finite(self.x[i][1])):
                     self.fault(NAN, i, -1, 0.0)
 
     @ti.func
@@ -277,42 +331,17 @@ class Engine:
                 self.st[Engine.STEP] += 1
 
     @ti.func
-    def contact(self, dn, vn, du, vt, dth, ht, hr, m_eff, r_eff):
-        """The contact law at one contact, in its local frame (n, t).
-
-        dn: delta_n (< 0); vn: d(delta_n)/dt; du, vt: tangential displacement increment and
-        velocity; dth: relative rotation increment; ht, hr: tangential and rolling history.
-        Returns (F_n, F_t, M_r, new ht, new hr, dissipated energy of this step)."""
-        p = ti.static(self.prm)
-        dt = ti.cast(self.sf[Engine.DT], self.fp)
-        gn = dmp.gamma(self.cfg.damping, p[Engine.CN], m_eff, p[Engine.KN])
-        fn = self.law.normal.force(dn, vn, p[Engine.KN], gn)
-        diss = gn * vn * vn * dt
-        ft, mr, ht_new, hr_new = 0.0, 0.0, ht, hr
-        if ti.static(self.cfg.friction):
-            gt = dmp.gamma(self.cfg.tdamping, p[Engine.CT], m_eff, p[Engine.KT])
-            ft, ht_new = self.law.tangential.update(ht, du, vt, fn,
-                                                    p[Engine.KT], gt, p[Engine.MU])
-            # work of F_t on the step minus what the spring stored; F_t taken at mid-step for its
-            # elastic part so that a sticking spring dissipates nothing
-            diss += -(ft + 0.5 * p[Engine.KT] * (ht_new - ht)) * du - 0.5 * p[Engine.KT] * (ht_new * ht_new - ht * ht)
-        if ti.static(self.cfg.rolling):
-            kr = self.k_roll(r_eff)
-            mr, hr_new = self.law.rolling.update(hr, dth, fn, kr,
-                                                 p[Engine.MUR], r_eff)
-            diss += -(mr + 0.5 * kr * (hr_new - hr)) * dth - 0.5 * kr * (hr_new * hr_new - hr * hr)
-        return fn, ft, mr, ht_new, hr_new, diss
+    def load(self, fields: ti.template(), k):
+        """The law's history at record k of `fields` (one field per history name), as a vector."""
+        if ti.static(len(fields) == 0):
+            return ti.Vector([0.0])      # a law without history: one unused entry
+        else:
+            return ti.Vector([fields[m][k] for m in ti.static(range(len(fields)))])
 
     @ti.func
-    def k_roll(self, r_eff):
-        kr = self.prm[Engine.KR]
-        if kr < 0:
-            kr = (self.prm[Engine.KT] if ti.static(self.cfg.friction) else self.prm[Engine.KN]) * r_eff * r_eff
-        return kr
-
-    @ti.func
-    def released_roll(self, theta, r_eff):
-        return 0.5 * self.k_roll(r_eff) * theta * theta
+    def store(self, fields: ti.template(), k, h):
+        for m in ti.static(range(len(fields))):
+            fields[m][k] = h[m]
 
     @ti.func
     def pair_forces(self):
@@ -324,7 +353,7 @@ class Engine:
 
     @ti.func
     def pair_force(self, q, i, j):
-        """The contact law at listed pair q = (i, j): pf, pft, parm, the springs, pdiss."""
+        """The contact law at listed pair q = (i, j): pf, pft, parm, the history, pdiss."""
         d = self.x[j] - self.x[i]
         d2 = d.dot(d)
         sum_r = self.r[i] + self.r[j]
@@ -334,30 +363,20 @@ class Engine:
         if d2 < sum_r * sum_r and self.inv_m[i] + self.inv_m[j] > 0.0:
             dist = ti.sqrt(d2)
             dn = ti.min(dist - sum_r, 0.0)      # the two tests agree but at the last rounding
-            n = d / dist
-            t = ti.Vector([-n[1], n[0]])
             # lever arms to one contact point, mid-overlap: r_i + r_j + delta_n = |x_j - x_i|,
             # so the pair exerts no net torque and angular momentum is conserved
             ri, rj = self.r[i] + 0.5 * dn, self.r[j] + 0.5 * dn
-            vrel = self.v_est[i] - self.v_est[j]
-            vn = -vrel.dot(n)
-            vt = vrel.dot(t) + self.om_est[i] * ri + self.om_est[j] * rj
-            du = (self.dx[i] - self.dx[j]).dot(t) + self.dth[i] * ri + self.dth[j] * rj
-            ht, hr = 0.0, 0.0
-            if ti.static(self.cfg.friction):
-                ht = self.pair_dt[q]
-            if ti.static(self.cfg.rolling):
-                hr = self.pair_dr[q]
-            r_eff = self.r[i] * self.r[j] / sum_r
-            m_eff = 1.0 / (self.inv_m[i] + self.inv_m[j])
-            fn, ft, mr, ht, hr, diss = self.contact(dn, vn, du, vt, self.dth[i] - self.dth[j], ht, hr, m_eff, r_eff)
-            self.pf[q] = -fn * n + ft * t
+            g = contact_geometry(self.Geometry, d / dist, dn, self.v_est[i] - self.v_est[j],
+                                 self.om_est[i] * ri + self.om_est[j] * rj, self.dx[i] - self.dx[j],
+                                 self.dth[i] * ri + self.dth[j] * rj, self.dth[i] - self.dth[j],
+                                 self.r[i] * self.r[j] / sum_r, 1.0 / (self.inv_m[i] + self.inv_m[j]),
+                                 ti.cast(self.sf[Engine.DT], self.fp))
+            fn, ft, mr, h, diss = self.law.evaluate(self.prm, g, self.load(self.pair_hist, q))
+            self.pf[q] = -fn * g.n + ft * g.t
             self.pft[q] = ft
             self.parm[q] = 0.5 * dn
-            if ti.static(self.cfg.friction):
-                self.pair_dt[q] = ht
+            self.store(self.pair_hist, q, h)
             if ti.static(self.cfg.rolling):
-                self.pair_dr[q] = hr
                 self.pmr[q] = mr
             if ti.static(self.cfg.energy):
                 self.pdiss[q] = diss
@@ -367,41 +386,25 @@ class Engine:
         else:
             self.pf[q] = ti.Vector([0.0, 0.0])
             self.pft[q] = 0.0
-            released = 0.0      # what the reset springs held is lost with the contact
-            if ti.static(self.cfg.friction):
-                released += 0.5 * self.prm[Engine.KT] * self.pair_dt[q] ** 2
-                self.pair_dt[q] = 0.0      # the spring is reset when the contact opens
-            if ti.static(self.cfg.rolling):
-                released += self.released_roll(self.pair_dr[q], self.r[i] * self.r[j] / sum_r)
-                self.pair_dr[q] = 0.0
-                self.pmr[q] = 0.0
-            if ti.static(self.cfg.energy):
-                self.pdiss[q] = released
+            if ti.static(len(self.pair_hist) > 0):
+                # what the history held is lost with the contact (its springs restart at zero)
+                released = self.law.released(self.prm, self.load(self.pair_hist, q), self.r[i] * self.r[j] / sum_r)
+                self.store(self.pair_hist, q, ti.Vector([0.0 for _ in ti.static(self.pair_hist)]))
+                if ti.static(self.cfg.rolling):
+                    self.pmr[q] = 0.0
+                if ti.static(self.cfg.energy):
+                    self.pdiss[q] = released
+            elif ti.static(self.cfg.energy):
+                self.pdiss[q] = 0.0
 
     @ti.func
     def wall_gap(self, i, w):
-        """delta_n of grain i against wall w (a line: p, unit normal q; a segment p-q), and the
-        unit vector n from the grain's centre towards the wall."""
-        ri = self.r[i]
-        n = ti.Vector([0.0, 0.0])
-        dn = 1.0
-        if self.wall_kind[w] == 0:
-            dn = (self.x[i] - self.wall_p[w]).dot(self.wall_q[w]) - ri
-            n = -self.wall_q[w]
-        else:
-            a = self.wall_p[w]
-            ab = self.wall_q[w] - self.wall_p[w]
-            u = ti.min(ti.max((self.x[i] - a).dot(ab) / ab.dot(ab), 0.0), 1.0)
-            d = a + u * ab - self.x[i]
-            dist = d.norm()
-            dn = dist - ri
-            if dist > 0:
-                n = d / dist
-        return dn, n
+        """delta_n of grain i against wall w, and the unit vector n from its centre to the wall."""
+        return wall_gap(self.wall_kind[w], self.wall_p[w], self.wall_q[w], self.x[i], self.r[i])
 
     @ti.func
     def wall_contact(self, i, w):
-        """Force and torque of wall w on grain i (the same law, m* = m_i, r_eff = r_i)."""
+        """Force and torque of wall w on grain i (the same law, m* = m_i, R* = r_i)."""
         f = ti.Vector([0.0, 0.0])
         tq, diss, work = 0.0, 0.0, 0.0
         dt = ti.cast(self.sf[Engine.DT], self.fp)
@@ -410,37 +413,23 @@ class Engine:
         dn, n = self.wall_gap(i, w)
         k = i * self.W + w
         if dn < 0.0:
-            t = ti.Vector([-n[1], n[0]])
-            vrel = self.v_est[i] - vw
-            vn = -vrel.dot(n)
-            vt = vrel.dot(t) + self.om_est[i] * ri
-            du = (self.dx[i] - vw * dt).dot(t) + self.dth[i] * ri
-            ht, hr = 0.0, 0.0
-            if ti.static(self.cfg.friction):
-                ht = self.wdt[k]
-            if ti.static(self.cfg.rolling):
-                hr = self.wdr[k]
-            fn, ft, mr, ht, hr, diss = self.contact(dn, vn, du, vt, self.dth[i], ht, hr, self.m[i], ri)
-            f = -fn * n + ft * t
+            g = contact_geometry(self.Geometry, n, dn, self.v_est[i] - vw, self.om_est[i] * ri,
+                                 self.dx[i] - vw * dt, self.dth[i] * ri, self.dth[i], ri, self.m[i], dt)
+            fn, ft, mr, h, diss = self.law.evaluate(self.prm, g, self.load(self.wall_hist, k))
+            f = -fn * n + ft * g.t
             tq = ri * ft + mr
             work = f.dot(vw) * dt
             self.wfn[k] = fn
             self.wft[k] = ft
-            if ti.static(self.cfg.friction):
-                self.wdt[k] = ht
-            if ti.static(self.cfg.rolling):
-                self.wdr[k] = hr
+            self.store(self.wall_hist, k, h)
             if -dn > self.prm[Engine.OVERLAPF] * ri:
                 self.fault(OVERLAP, i, -1 - w, -dn / ri)
-        elif self.wfn[k] != 0.0:      # the contact just opened: reset its springs (once)
+        elif self.wfn[k] != 0.0:      # the contact just opened: reset its history (once)
             self.wfn[k] = 0.0
             self.wft[k] = 0.0
-            if ti.static(self.cfg.friction):
-                diss += 0.5 * self.prm[Engine.KT] * self.wdt[k] ** 2
-                self.wdt[k] = 0.0
-            if ti.static(self.cfg.rolling):
-                diss += self.released_roll(self.wdr[k], ri)
-                self.wdr[k] = 0.0
+            if ti.static(len(self.wall_hist) > 0):
+                diss += self.law.released(self.prm, self.load(self.wall_hist, k), ri)
+                self.store(self.wall_hist, k, ti.Vector([0.0 for _ in ti.static(self.wall_hist)]))
         return f, tq, diss, work
 
     @ti.func
@@ -487,7 +476,7 @@ class Engine:
                         self.e_diss[i] += diss
                 acc = f * self.inv_m[i]
                 alpha = tq * self.inv_I[i]
-                if not (ti.abs(acc[0]) < 1e300 and ti.abs(acc[1]) < 1e300 and ti.abs(alpha) < 1e300):
+                if not (is_finite(acc[0]) and is_finite(acc[1]) and is_finite(alpha)):
                     self.fault(NAN, i, -1, 0.0)
                 if self.st[Engine.PRIME] == 0:
                     self.integ.kick(self, i, acc, alpha, dt)

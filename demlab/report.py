@@ -222,24 +222,24 @@ def _jacobians(scene):
     """Rows (J, k, gamma) of every contact present at the start: J maps the generalised velocities
     (x, y, theta per grain) to the contact's normal or tangential relative motion."""
     from .broadphase import pairs_brute_numpy
-    from .contact import damping as dmp
-    from .stability import damping_of, wall_gaps
+    from .contact import ContactLaw
+    from .walls import wall_gap, wall_gaps
     c = scene.contact
+    law = ContactLaw.for_contact(c)
     n = scene.n
-    (dn_mode, dn_coef), (dt_mode, dt_coef) = damping_of(c)
     m = scene.m
     inv = np.where(scene.fixed, 0.0, 1.0 / m)
     rows = []
 
-    def add(jn, jt, m_eff):
-        rows.append((jn, c.kn, dmp.gamma_host(dn_mode, dn_coef, m_eff, c.kn)))
-        if c.friction:
-            rows.append((jt, c.kt, dmp.gamma_host(dt_mode, dt_coef, m_eff, c.kt)))
-
-    def add_roll(jr, r_eff):
-        if c.rolling:
-            kr = c.k_roll if c.k_roll is not None else (c.kt if c.friction else c.kn) * r_eff ** 2
-            rows.append((jr, kr, 0.0))
+    def add(jn, jt, jr, m_eff, r_eff, delta_n):
+        # the law's stiffnesses at the contact's present overlap (linearised about the start)
+        ks = law.stiffness(c, r_eff, max(-delta_n, 0.0))
+        rows.append((jn, float(ks["normal"]), float(law.damping.gamma_host(c, m_eff, ks["normal"]))))
+        if law.tangential is not None:
+            kt = float(ks["tangential"])
+            rows.append((jt, kt, float(law.tangential_damping.gamma_host(c, m_eff, kt))))
+        if law.rolling is not None:
+            rows.append((jr, float(ks["rolling"]), 0.0))
 
     pairs = pairs_brute_numpy(scene.x, scene.r, 0.0)
     for i, j in pairs:
@@ -252,29 +252,21 @@ def _jacobians(scene):
         jn[3 * i:3 * i + 2], jn[3 * j:3 * j + 2] = -nrm, nrm
         jt[3 * i:3 * i + 2], jt[3 * j:3 * j + 2] = t, -t
         jt[3 * i + 2], jt[3 * j + 2] = scene.r[i], scene.r[j]
-        add(jn, jt, 1.0 / (inv[i] + inv[j]))
         jr = np.zeros(3 * n)
         jr[3 * i + 2], jr[3 * j + 2] = 1.0, -1.0
-        add_roll(jr, scene.r[i] * scene.r[j] / (scene.r[i] + scene.r[j]))
+        add(jn, jt, jr, 1.0 / (inv[i] + inv[j]), scene.r[i] * scene.r[j] / (scene.r[i] + scene.r[j]),
+            float(np.linalg.norm(d)) - scene.r[i] - scene.r[j])
     if scene.walls:
         gaps = wall_gaps(scene.x, scene.r, scene.walls)
         for i, w in zip(*np.nonzero(gaps < 0)):
-            wall = scene.walls[w]
-            if wall.kind == "line":
-                nrm = -wall.normal
-            else:
-                ab = wall.b - wall.a
-                u = np.clip((scene.x[i] - wall.a) @ ab / (ab @ ab), 0.0, 1.0)
-                d = wall.a + u * ab - scene.x[i]
-                nrm = d / np.linalg.norm(d)
+            nrm = wall_gap(scene.x[i], scene.r[i], scene.walls[w])[1][0]
             t = np.array([-nrm[1], nrm[0]])
             jn, jt = np.zeros(3 * n), np.zeros(3 * n)
             jn[3 * i:3 * i + 2] = -nrm
             jt[3 * i:3 * i + 2], jt[3 * i + 2] = t, scene.r[i]
-            add(jn, jt, m[i])
             jr = np.zeros(3 * n)
             jr[3 * i + 2] = 1.0
-            add_roll(jr, scene.r[i])
+            add(jn, jt, jr, m[i], scene.r[i], gaps[i, w])
     return rows
 
 
@@ -417,9 +409,9 @@ def long_run(scene, dt, steps, chunks=20):
             dx = max(dx, float(np.abs(sim.state()["x"] - x1).max()) / float(scene.r.min()))
         wall = sim.wall_s
         steps_done = sim.steps_done
-    from .stability import damping_of
-    (dn, _), (dtm, _) = damping_of(scene.contact)
-    if dn != 0 or dtm != 0 or scene.contact.friction:
+    from .contact import NONE, ContactLaw
+    law = ContactLaw.for_contact(scene.contact)
+    if law.damping.mode != NONE or law.tangential_damping.mode != NONE or law.tangential is not None:
         de = math.nan     # dissipative: the balance is the engine's first-order bookkeeping, not a drift
     return dict(long_steps=steps_done, energy_drift=de, position_drift=dx, long_wall_s=wall,
                 first_move=float(np.abs(x1 - x0).max()) / float(scene.r.min()))

@@ -25,7 +25,7 @@ import numpy as np
 
 from . import validate as check
 from .errors import SceneError
-from .walls import Wall
+from .walls import Wall, wall_gap
 
 
 @dataclass
@@ -174,20 +174,10 @@ class Scene:
         self._validate_overlaps()
 
     def _validate_contact(self):
-        """What no single key can say (each key's type and range: validate.SCHEMA)."""
-        c = self.contact
-        given = [k for k in ("restitution", "gamma_n", "gamma_n_mass") if getattr(c, k) is not None]
-        if len(given) > 1:
-            raise SceneError(f"contact: {' and '.join(given)} both set the normal damping; fix: keep one of them")
-        if c.kt is not None:
-            if c.mu is None:
-                raise SceneError("contact.kt is set but contact.mu is not; fix: give mu (e.g. mu = 0.5), or omit kt")
-        elif c.mu is not None or c.gamma_t is not None or c.gamma_t_mass is not None:
-            raise SceneError("contact.mu (or gamma_t) needs a tangential spring; fix: give kt (e.g. kt = 2/7 kn), or drop mu")
-        if c.gamma_t is not None and c.gamma_t_mass is not None:
-            raise SceneError("contact: gamma_t and gamma_t_mass both set the tangential damping; fix: keep one")
-        if c.k_roll is not None and not c.mu_roll:
-            raise SceneError("contact.k_roll is set but mu_roll is not; fix: give mu_roll > 0, or drop k_roll")
+        """What no single key can say (each key's type and range: validate.SCHEMA): each contact
+        sub-model checks its own keys and their combinations (demlab/contact/)."""
+        from .contact import ContactLaw
+        ContactLaw.for_contact(self.contact)
 
     def _validate_run(self):
         u = self.run
@@ -223,9 +213,7 @@ class Scene:
                                      f"side opposite the inward normal {wall.normal.tolist()}); fix: flip the normal or move the grain")
                 rel = (r - s) / r
             else:
-                ab = wall.b - wall.a
-                u = np.clip(((x - wall.a) @ ab) / (ab @ ab), 0, 1)
-                rel = (r - np.linalg.norm(wall.a + u[:, None] * ab - x, axis=1)) / r
+                rel = -wall_gap(x, r, wall)[0] / r
             g = int(np.argmax(rel))
             if rel[g] > tol:
                 raise SceneError(f"walls[{w}]: grain {g} overlaps the wall by {rel[g]:.0%} of its radius (tolerance "

@@ -25,14 +25,21 @@ from . import broadphase as bp_mod
 from . import engine as eng_mod
 from . import integrators, runtime, stability, validate
 from .contact import ContactLaw
-from .engine import Engine
+from .engine import Engine, Halt, Slot
 from .errors import FaultError, SceneError, StabilityError
 from .scene import Scene
+from .walls import wall_gap, wall_gaps
+
+# overlap_tolerance of a scene whose grains grow in place (set_radii): their overlaps are the
+# protocol's, not a mistake in the input
+OVERLAPS_ALLOWED = 1e9
 
 # scenes below this many grains run serially in one launch per chunk: measured on 2 cores
 # (benchmarks/bench_engine.py), one thread without launch overhead beats two threads with it up
 # to some 20k grains (10k: 0.75 ms/step serial, 1.03 ms/step parallel)
 SERIAL_BELOW = 20000
+# the largest overlap / smaller radius before a run is declared blown up (Simulation's overlap_limit)
+DEFAULT_OVERLAP_LIMIT = 0.5
 
 
 def _next_pow2(k: int) -> int:
@@ -53,27 +60,21 @@ class Simulation:
 
     def __init__(self, scene: Scene, *, law: ContactLaw | None = None, integrator=None, broadphase=None,
                  dt: float | None = None, mode: str = "auto", energy: bool | None = None, pair_capacity: int | None = None,
-                 tunnel_fraction: float = 0.5, overlap_limit: float = 0.5, energy_tolerance: float = 0.10,
+                 tunnel_fraction: float = 0.5, overlap_limit: float = DEFAULT_OVERLAP_LIMIT, energy_tolerance: float = 0.10,
                  _prime: bool = True, _order=None):
         t_start = time.perf_counter()
         self.scene = scene
         runtime.init(scene.run.arch, precision=scene.run.precision)
         c = scene.contact
-        if law is None:
-            law = ContactLaw.from_names("hooke", "linear_history" if c.friction else None,
-                                        "sds" if c.rolling else None)
-        if (law.tangential is not None) != c.friction:
-            raise SceneError("the contact law's tangential model and contact.kt disagree; fix: give kt and mu "
-                             "with a tangential model, or neither")
-        if (law.rolling is not None) != c.rolling:
-            raise SceneError("the contact law's rolling model and contact.mu_roll disagree; fix: give mu_roll > 0 "
-                             "with a rolling model, or neither")
-        (dn_mode, dn_coef), (dt_mode, dt_coef) = stability.damping_of(c)
+        # the scene's law, or the caller's models completed with the scene's dashpots (checked)
+        law = ContactLaw.for_contact(c) if law is None else law.complete(c)
+        law.bind(eng_mod.LAW_FIRST)     # the slots a pooled engine of the same law was compiled with
+        self.law = law
         self.integrator = integrators.get(integrator or scene.run.integrator)
         self.broadphase = bp_mod.get(broadphase or scene.run.broadphase)
         gravity = np.asarray(scene.run.gravity, float)
         energy = scene.run.track_energy if energy is None else energy
-        self.cfg = eng_mod.Config(law=law, damping=dn_mode, tdamping=dt_mode, integrator=self.integrator,
+        self.cfg = eng_mod.Config(law=law, integrator=self.integrator,
                                   broadphase=self.broadphase, walls=bool(scene.walls),
                                   gravity=bool(np.any(gravity != 0)), precision=scene.run.precision, energy=energy)
         self.n = scene.n
@@ -105,12 +106,13 @@ class Simulation:
         C = _next_pow2(2 * self.n) if self.broadphase.name == "grid" else 1
         # time step (before an engine is taken: a refused step costs no engine)
         contacts_now = pairs_now[_gaps(scene.x, scene.r, pairs_now) < 0] if len(pairs_now) else pairs_now
-        self.dt, self.estimate = time_step(scene, dt, contacts_now)
+        self.dt, self.estimate = time_step(scene, dt, contacts_now, law=law)
         validate.motion(scene, self.dt)
         self.eng = eng_mod.acquire(self.cfg, _next_pow2(self.n) if self.n > 64 else self.n, P, C, len(scene.walls))
-        self._params = dict(kn=c.kn, cn=dn_coef, kt=c.kt or 0.0, ct=dt_coef, mu=c.mu or 0.0, mur=c.mu_roll,
-                            kr=c.k_roll if c.k_roll is not None else -1.0, gx=gravity[0], gy=gravity[1],
-                            tunnel=tunnel_fraction, overlap=overlap_limit)
+        self._params = {Slot.GX: gravity[0], Slot.GY: gravity[1], Slot.TUNNELF: tunnel_fraction,
+                        Slot.OVERLAPF: overlap_limit, Slot.START: float(self.integrator.start_factor),
+                        Slot.SKIN: self.skin}
+        self.grown = 0        # times the pair list was reallocated larger
         self.t0 = 0.0
         self.wall_s = 0.0
         self.steps_done = 0
@@ -147,21 +149,14 @@ class Simulation:
             e.wall_q.from_numpy(rows[:, 3:5].astype(_np_fp(self.cfg.precision)))
             e.wall_v.from_numpy(rows[:, 5:7].astype(_np_fp(self.cfg.precision)))
             e.wfn.fill(0)
-            if self.cfg.friction:
-                e.wdt.fill(0)
-            if self.cfg.rolling:
-                e.wdr.fill(0)
+            for f in e.wall_hist:
+                f.fill(0)
         if self.cfg.energy:
             e.e_diss.fill(0)
             e.e_wall.fill(0)
-        h = 2.0 * float(scene.r.max()) + self.skin
-        p = self._params
         prm = np.zeros(e.prm.shape[0])
-        for slot, val in ((Engine.KN, p["kn"]), (Engine.CN, p["cn"]), (Engine.KT, p["kt"]), (Engine.CT, p["ct"]),
-                          (Engine.MU, p["mu"]), (Engine.MUR, p["mur"]), (Engine.KR, p["kr"]), (Engine.GX, p["gx"]),
-                          (Engine.GY, p["gy"]), (Engine.SKIN, self.skin), (Engine.TUNNELF, p["tunnel"]),
-                          (Engine.OVERLAPF, p["overlap"]), (Engine.H, h),
-                          (Engine.START, float(self.integrator.start_factor))):
+        for slot, val in {**self._params, Slot.H: 2.0 * float(scene.r.max()) + self.skin,
+                          **self.law.values(scene.contact)}.items():
             prm[slot] = val
         e.prm.from_numpy(prm.astype(_np_fp(self.cfg.precision)))
         st = np.zeros(e.st.shape[0], np.int32)
@@ -172,10 +167,8 @@ class Simulation:
         e.sf.from_numpy(sf)
         e.nb_start.fill(0)
         e.inc_start.fill(0)
-        if self.cfg.friction:
-            e.pair_dt.fill(0)
-        if self.cfg.rolling:
-            e.pair_dr.fill(0)
+        for f in e.pair_hist:
+            f.fill(0)
 
     def _prime(self):
         """First neighbour list and forces at t = 0, then the integrator's start (v_1/2 for
@@ -193,7 +186,7 @@ class Simulation:
                 self.eng.step_parallel()
             st = self.eng.st.to_numpy()
             self._check_halt(st)
-            if st[Engine.PRIME] == 0 and st[Engine.HALT] == eng_mod.OK:
+            if st[Engine.PRIME] == 0 and st[Engine.HALT] == Halt.OK:
                 break
         self._compile_s = time.perf_counter() - t      # the step kernel compiles here
         self.e0 = self.energies()["total"]
@@ -203,7 +196,7 @@ class Simulation:
         e = self.eng
         e.rebuild_now()
         st = e.st.to_numpy()
-        if st[Engine.HALT] == eng_mod.OVERFLOW:
+        if st[Engine.HALT] == Halt.OVERFLOW:
             self._grow(int(st[Engine.OVF]))
             return
         self._check_halt(st)
@@ -266,15 +259,15 @@ class Simulation:
 
     def _check_halt(self, st):
         halt = int(st[Engine.HALT])
-        if halt == eng_mod.OK:
+        if halt == Halt.OK:
             return
-        if halt == eng_mod.HOST_REBUILD:
+        if halt == Halt.HOST_REBUILD:
             self._host_rebuild()
             return
-        if halt == eng_mod.REBUILD:
+        if halt == Halt.REBUILD:
             self._build_list_now()
             return
-        if halt == eng_mod.OVERFLOW:
+        if halt == Halt.OVERFLOW:
             self._grow(int(st[Engine.OVF]))
             return
         raise self._fault_error(halt, st)
@@ -287,16 +280,16 @@ class Simulation:
         step = int(st[Engine.STEP]) + 1
         where = f"at step {step} (t = {self.t0 + step * self.dt:.4g}), dt = {self.dt:.4g}, critical estimate {self.estimate.dt:.4g}"
         other = f"grain {g2}" if g2 >= 0 else f"wall {-g2 - 1}"
-        if halt == eng_mod.TUNNEL:
+        if halt == Halt.TUNNEL:
             return FaultError(f"grain {g1} moved {value:.2f} of its radius in one step {where}: it may tunnel "
                               f"through a grain or a wall. fix: reduce dt (or dt_factor), or the impact speed")
-        if halt == eng_mod.OVERLAP:
+        if halt == Halt.OVERLAP:
             return StabilityError(f"grain {g1} and {other} overlap by {value:.2f} of the smaller radius {where}: the "
                                   f"run blew up or the contact is far too soft. fix: reduce dt, or raise kn")
-        if halt == eng_mod.NAN:
+        if halt == Halt.NAN:
             return StabilityError(f"grain {g1} has a non-finite position or acceleration {where}: the run blew up. "
                                   f"fix: reduce dt below the estimate")
-        if halt == eng_mod.FAR:
+        if halt == Halt.FAR:
             return FaultError(f"grain {g1} is {value:.3g} cells from the origin {where}: it left the scene (or blew "
                               f"up). fix: close the scene with walls, or check its velocity")
         return FaultError(f"engine halted with code {halt} {where}")
@@ -310,7 +303,7 @@ class Simulation:
             self._grow(len(pairs), from_old_list=False)   # nothing saved yet: the list is current
             e = self.eng
         st = e.st.to_numpy()
-        st[Engine.HALT] = eng_mod.OK
+        st[Engine.HALT] = Halt.OK
         st[Engine.NEED] = 1
         e.st.from_numpy(st)
         e.save_list()
@@ -333,7 +326,7 @@ class Simulation:
         self._upload(self.scene)
         self.import_state(state)
         eng_mod.release(old)
-        self.grown = getattr(self, "grown", 0) + 1
+        self.grown += 1
 
     # ------------------------------------------------------------------ state in and out
     def export_state(self, from_old_list: bool = False) -> dict:
@@ -357,13 +350,12 @@ class Simulation:
             out["inc_start"] = e.inc_start.to_numpy()[:n + 1]
             if self.cfg.walls:
                 out["wnear"], out["wall_ref"] = e.wnear.to_numpy()[:n], e.wall_ref.to_numpy()
-        if self.cfg.friction:
-            out["pair_dt"] = (e.old_dt if from_old_list else e.pair_dt).to_numpy()[:npairs]
-        if self.cfg.rolling:
-            out["pair_dr"] = (e.old_dr if from_old_list else e.pair_dr).to_numpy()[:npairs]
+        for name, now, old in zip(self.law.history_names, e.pair_hist, e.old_hist):
+            out["pair_" + name] = (old if from_old_list else now).to_numpy()[:npairs]
         if self.cfg.walls:
-            for name in ("wfn",) + (("wdt",) if self.cfg.friction else ()) + (("wdr",) if self.cfg.rolling else ()):
-                out[name] = getattr(e, name).to_numpy()[:n * e.W]
+            out["wfn"] = e.wfn.to_numpy()[:n * e.W]
+            for name, f in zip(self.law.history_names, e.wall_hist):
+                out["wall_" + name] = f.to_numpy()[:n * e.W]
             for name in ("wall_p", "wall_q", "wall_v"):
                 out[name] = getattr(e, name).to_numpy()
         if self.cfg.energy:
@@ -386,16 +378,13 @@ class Simulation:
         put(e.old_start, s["nb_start"].astype(np.int32), e.N_cap + 1)
         put(e.pair_j, s["pair_j"].astype(np.int32), e.P)
         put(e.old_j, s["pair_j"].astype(np.int32), e.P)
-        if self.cfg.friction:
-            put(e.pair_dt, s["pair_dt"].astype(fp), e.P)
-            put(e.old_dt, s["pair_dt"].astype(fp), e.P)
-        if self.cfg.rolling:
-            put(e.pair_dr, s["pair_dr"].astype(fp), e.P)
-            put(e.old_dr, s["pair_dr"].astype(fp), e.P)
+        for name, now, old in zip(self.law.history_names, e.pair_hist, e.old_hist):
+            put(now, s["pair_" + name].astype(fp), e.P)
+            put(old, s["pair_" + name].astype(fp), e.P)
         if self.cfg.walls:
-            for name in ("wfn", "wdt", "wdr"):
-                if name in s:
-                    put(getattr(e, name), s[name].astype(fp), e.N_cap * e.W)
+            put(e.wfn, s["wfn"].astype(fp), e.N_cap * e.W)
+            for name, f in zip(self.law.history_names, e.wall_hist):
+                put(f, s["wall_" + name].astype(fp), e.N_cap * e.W)
             for name in ("wall_p", "wall_q", "wall_v"):
                 getattr(e, name).from_numpy(s[name].astype(fp))
         if self.cfg.energy:
@@ -486,38 +475,26 @@ class Simulation:
         d = x[pj[touch]] - x[pi[touch]]
         fn = -np.einsum("ij,ij->i", e.pf.to_numpy()[:npairs][touch].astype(float), d) / np.linalg.norm(d, axis=1)
         # input indices; F_t and delta_t are the same seen from either grain (n and t both flip),
-        # the rolling angle theta_r = theta_i - theta_j changes sign with the swap
+        # a model's odd history (the rolling angle theta_r = theta_i - theta_j) changes sign
         a, b = o[pi[touch]], o[pj[touch]]
         swap = np.where(a > b, -1.0, 1.0)
         out = dict(pairs=np.stack([np.minimum(a, b), np.maximum(a, b)], 1), delta_n=dn[touch], fn=fn,
                    ft=e.pft.to_numpy()[:npairs][touch].astype(float))
-        if self.cfg.friction:
-            out["delta_t"] = e.pair_dt.to_numpy()[:npairs][touch].astype(float)
-        if self.cfg.rolling:
-            out["theta_r"] = swap * e.pair_dr.to_numpy()[:npairs][touch].astype(float)
+        for (model, name), f in zip(self.law.history, e.pair_hist):
+            sign = swap if name in model.odd_history else 1.0
+            out[name] = sign * f.to_numpy()[:npairs][touch].astype(float)
+        out["r_eff"] = self.scene.r[a] * self.scene.r[b] / (self.scene.r[a] + self.scene.r[b])
         if self.cfg.walls:
             W = e.W
             wfn = e.wfn.to_numpy()[:n * W].reshape(n, W)
             g, w = np.nonzero(wfn != 0)
             out["wall_pairs"] = np.stack([o[g], w], 1)
             out["wall_fn"] = wfn[g, w].astype(float)
-            out["wall_delta_n"] = self._wall_gaps(x, self.scene.r[o])[g, w]
+            out["wall_delta_n"] = wall_gaps(x, self.scene.r[o], self.walls_now())[g, w]
             out["wall_ft"] = e.wft.to_numpy()[:n * W].reshape(n, W)[g, w].astype(float)
-            if self.cfg.friction:
-                out["wall_delta_t"] = e.wdt.to_numpy()[:n * W].reshape(n, W)[g, w].astype(float)
-            if self.cfg.rolling:
-                out["wall_theta_r"] = e.wdr.to_numpy()[:n * W].reshape(n, W)[g, w].astype(float)
-        return out
-
-    def _wall_gaps(self, x, r):
-        out = np.zeros((self.n, len(self.scene.walls)))
-        for k, w in enumerate(self.walls_now()):
-            if w.kind == "line":
-                out[:, k] = (x - w.point) @ w.normal - r
-            else:
-                a, ab = w.a, w.b - w.a
-                u = np.clip(((x - a) @ ab) / (ab @ ab), 0, 1)
-                out[:, k] = np.linalg.norm(a + u[:, None] * ab - x, axis=1) - r
+            for name, f in zip(self.law.history_names, e.wall_hist):
+                out["wall_" + name] = f.to_numpy()[:n * W].reshape(n, W)[g, w].astype(float)
+            out["wall_r_eff"] = self.scene.r[o[g]]
         return out
 
     def walls_now(self) -> list:
@@ -548,14 +525,7 @@ class Simulation:
         x = self.state()["x"]
         walls = self.walls_now()
         for (g, w), fn, ft in zip(ct["wall_pairs"], ct["wall_fn"], ct["wall_ft"]):
-            wall = walls[w]
-            if wall.kind == "line":
-                nvec = -wall.normal
-            else:
-                ab = wall.b - wall.a
-                u = np.clip(((x[g] - wall.a) @ ab) / (ab @ ab), 0, 1)
-                d = wall.a + u * ab - x[g]
-                nvec = d / np.linalg.norm(d)
+            nvec = wall_gap(x[g], self.scene.r[g], walls[w])[1][0]
             # on the grain: -fn n + ft t (n from the grain to the wall); on the wall, the opposite
             out[w] += fn * nvec - ft * np.array([-nvec[1], nvec[0]])
         return out
@@ -591,7 +561,7 @@ class Simulation:
             raise SceneError(f"set_radii: radii must be {self.n} positive numbers (grain {bad} is not)")
         import dataclasses
         self.scene = dataclasses.replace(self.scene, x=self.state()["x"], r=r, v=self.state()["v"],
-                                         run=dataclasses.replace(self.scene.run, overlap_tolerance=1e9))
+                                         run=dataclasses.replace(self.scene.run, overlap_tolerance=OVERLAPS_ALLOWED))
         e, o = self.eng, self.order
         fp = _np_fp(self.cfg.precision)
         N = e.N_cap
@@ -602,10 +572,10 @@ class Simulation:
             full = np.zeros(N)
             full[:self.n] = a
             f.from_numpy(full.astype(fp))
-        e.prm[Engine.H] = 2.0 * float(r.max()) + self.skin
+        e.prm[Slot.H] = 2.0 * float(r.max()) + self.skin
         e.st[Engine.FORCE] = 1
         # lighter grains have a shorter critical step: refuse to go on above it
-        _, self.estimate = time_step(self.scene, self.dt)
+        _, self.estimate = time_step(self.scene, self.dt, law=self.law)
         self.e0 = None        # growing grains inject energy: the balance check no longer applies
 
     def energies(self) -> dict:
@@ -613,29 +583,17 @@ class Simulation:
         of the first four minus wall_work: constant up to O(dt^2) when the bookkeeping is right."""
         self._ensure_open()
         s = self.state()
-        sc, c = self.scene, self.scene.contact
+        sc = self.scene
         m, inertia = sc.m, sc.inertia
         mobile = ~sc.fixed
         ke = 0.5 * float(np.sum((m * np.einsum("ij,ij->i", s["v"], s["v"]) + inertia * s["omega"] ** 2)[mobile]))
         g = np.asarray(sc.run.gravity, float)
         pe = -float(np.sum((m * (s["x"] @ g))[mobile]))
         ct = self.contacts()
-        el = 0.5 * c.kn * float(np.sum(ct["delta_n"] ** 2))
-        if self.cfg.friction:
-            el += 0.5 * c.kt * float(np.sum(ct["delta_t"] ** 2))
-        if self.cfg.rolling and len(ct["pairs"]):
-            ri, rj = sc.r[ct["pairs"][:, 0]], sc.r[ct["pairs"][:, 1]]
-            r_eff = ri * rj / (ri + rj)
-            kr = c.k_roll if c.k_roll is not None else (c.kt if c.friction else c.kn) * r_eff ** 2
-            el += 0.5 * float(np.sum(kr * ct["theta_r"] ** 2))
+        el = self.law.elastic_energy(sc.contact, ct["delta_n"], ct["r_eff"], ct)
         if self.cfg.walls:
-            el += 0.5 * c.kn * float(np.sum(ct["wall_delta_n"] ** 2))
-            if self.cfg.friction:
-                el += 0.5 * c.kt * float(np.sum(ct["wall_delta_t"] ** 2))
-            if self.cfg.rolling and len(ct["wall_pairs"]):
-                rg = sc.r[ct["wall_pairs"][:, 0]]
-                kr = c.k_roll if c.k_roll is not None else (c.kt if c.friction else c.kn) * rg ** 2
-                el += 0.5 * float(np.sum(kr * ct["wall_theta_r"] ** 2))
+            el += self.law.elastic_energy(sc.contact, ct["wall_delta_n"], ct["wall_r_eff"],
+                                          {name: ct["wall_" + name] for name in self.law.history_names})
         diss = work = 0.0
         if self.cfg.energy:
             diss = float(np.sum(self.eng.e_diss.to_numpy()[:self.n]))
@@ -715,7 +673,7 @@ class Simulation:
             pass
 
 
-def time_step(scene: Scene, dt: float | None = None, contacts=None):
+def time_step(scene: Scene, dt: float | None = None, contacts=None, law: ContactLaw | None = None):
     """The time step a run of `scene` takes, and the critical estimate: (dt, Estimate).
 
     dt (an override), else run.dt, else run.dt_factor (default 0.1) x the estimate. With
@@ -724,7 +682,7 @@ def time_step(scene: Scene, dt: float | None = None, contacts=None):
     if contacts is None:
         pairs = bp_mod.SweepAndPrune().pairs(scene.x, scene.r, 0.0) if scene.n > 1 else np.zeros((0, 2), np.int32)
         contacts = pairs[_gaps(scene.x, scene.r, pairs) < 0] if len(pairs) else pairs
-    estimate = stability.critical_dt(scene, contacts)
+    estimate = stability.critical_dt(scene, contacts, law=law)
     run = scene.run
     if dt is None:
         dt = run.dt

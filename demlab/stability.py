@@ -10,7 +10,9 @@ acceleration, and that lag halves the damped limit when zeta is large (a factor 
 The formula is the exact spectral-radius-one step of the scheme's 3 x 3 amplification matrix
 (see docs/stability.md); `textbook_limit` keeps the other one for comparison.
 
-The scene's fastest modes:
+The scene's fastest modes, with the stiffnesses the contact law states (`ContactLaw.stiffness`: k_n
+and k_t for the linear springs, the tangent stiffness at the largest overlap the scene can reach
+for a nonlinear law):
 - normal, grain-grain:   omega^2 = k_n / m*, m* = m_i m_j / (m_i + m_j)
 - normal, grain-wall:    omega^2 = k_n / m_i           (also against a fixed grain)
 - tangential:            omega^2 = k_t (1/m_i + r_i^2/I_i + 1/m_j + r_j^2/I_j) = 3 k_t / m*
@@ -33,7 +35,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .contact import ContactLaw
 from .contact import damping as dmp
+from .walls import wall_gaps  # noqa: F401  (re-exported: the grains' gaps to the walls)
 
 TUNNEL_FRACTION = 0.5   # Simulation's default tunnel_fraction (largest step length / radius)
 
@@ -65,68 +69,34 @@ class Estimate:
         return f"{self.dt:.4g} (mode {self.mode}: omega={self.omega:.4g}, zeta={self.zeta:.3g})"
 
 
-def damping_of(contact):
-    """(mode, coefficient) of the normal and tangential dashpots from a scene's Contact."""
-    if contact.restitution is not None:
-        n = (dmp.RESTITUTION, dmp.zeta_from_restitution(contact.restitution))
-    elif contact.gamma_n is not None:
-        n = (dmp.CONSTANT, contact.gamma_n)
-    elif contact.gamma_n_mass is not None:
-        n = (dmp.MASS, contact.gamma_n_mass)
-    else:
-        n = (dmp.NONE, 0.0)
-    if contact.gamma_t is not None:
-        t = (dmp.CONSTANT, contact.gamma_t)
-    elif contact.gamma_t_mass is not None:
-        t = (dmp.MASS, contact.gamma_t_mass)
-    else:
-        t = (dmp.NONE, 0.0)
-    return n, t
-
-
-def _mode(modes, name, k, m_eff, inv_mass_factor, dmode, coef, zeta_override=None):
-    """Limit of one mode: omega^2 = k * inv_mass_factor / m_eff, damping from (dmode, coef)."""
+def _mode(modes, name, k, m_eff, inv_mass_factor, dashpot, contact, zeta_override=None):
+    """Limit of one mode: omega^2 = k * inv_mass_factor / m_eff, damping from the dashpot."""
     if k <= 0 or m_eff <= 0:
         return
     omega = math.sqrt(k * inv_mass_factor / m_eff)
     if zeta_override is not None:
         zeta = zeta_override
+    elif dashpot is None or dashpot.mode == dmp.NONE:
+        zeta = 0.0
     else:
-        g = dmp.gamma_host(dmode, coef, m_eff, k)
-        zeta = g * inv_mass_factor / (2.0 * m_eff * omega) if dmode != dmp.NONE else 0.0
+        zeta = dashpot.gamma_host(contact, m_eff, k) * inv_mass_factor / (2.0 * m_eff * omega)
     dt = leapfrog_limit(omega, zeta)
     if name not in modes or dt < modes[name][0]:
         modes[name] = (dt, omega, zeta)
 
 
-def wall_gaps(x, r, walls) -> np.ndarray:
-    """(n, w) signed gaps delta_n between grains (x, r) and walls at t = 0 (< 0: in contact)."""
-    out = np.zeros((len(r), len(walls)))
-    for k, w in enumerate(walls):
-        if w.kind == "line":
-            out[:, k] = (x - w.point) @ w.normal - r
-        else:
-            ab = w.b - w.a
-            u = np.clip(((x - w.a) @ ab) / (ab @ ab), 0.0, 1.0)
-            out[:, k] = np.linalg.norm(w.a + u[:, None] * ab - x, axis=1) - r
-    return out
-
-
-def _contacts_mode(scene, pairs, modes, dn_mode, dn_coef, zeta_n):
+def _contacts_mode(scene, pairs, modes, law, overlap):
     """Gershgorin row sums over the contacts present: stiffness and dashpot, grain by grain."""
-    c, m = scene.contact, scene.m
+    c, m, r = scene.contact, scene.m, scene.r
     n = scene.n
     inv = np.where(scene.fixed, 0.0, 1.0 / m)
-    # one stiffness per contact: the stiffer of the normal and the (3x) tangential mode
-    k = max(c.kn, 3.0 * c.kt if c.friction else 0.0)
     k_row = np.zeros(n)
     g_row = np.zeros(n)
 
-    def gamma(m_eff):
-        if dn_mode == dmp.RESTITUTION:
-            return 2.0 * zeta_n * np.sqrt(m_eff * c.kn)
-        return np.full(np.shape(m_eff), dmp.gamma_host(dn_mode, dn_coef, 1.0, c.kn)) if dn_mode != dmp.MASS \
-            else dn_coef * m_eff
+    def stiffness(r_eff):
+        """Per contact: the stiffer of the normal and the (3x) tangential mode; and k_n."""
+        ks = law.stiffness(c, r_eff, overlap(r_eff))
+        return np.maximum(ks["normal"], 3.0 * ks.get("tangential", 0.0)), ks["normal"]
 
     count = 0
     if pairs is not None and len(pairs):
@@ -134,7 +104,8 @@ def _contacts_mode(scene, pairs, modes, dn_mode, dn_coef, zeta_n):
         off = np.sqrt(inv[i] * inv[j])
         with np.errstate(divide="ignore"):
             m_eff = 1.0 / (inv[i] + inv[j])
-        g = gamma(np.where(np.isfinite(m_eff), m_eff, 0.0))
+        k, kn = stiffness(r[i] * r[j] / (r[i] + r[j]))
+        g = law.damping.gamma_host(c, np.where(np.isfinite(m_eff), m_eff, 0.0), kn)
         for a, b in ((i, j), (j, i)):
             np.add.at(k_row, a, k * (inv[a] + off))
             np.add.at(g_row, a, g * (inv[a] + off))
@@ -142,8 +113,9 @@ def _contacts_mode(scene, pairs, modes, dn_mode, dn_coef, zeta_n):
     if scene.walls:
         gi, _ = np.nonzero(wall_gaps(scene.x, scene.r, scene.walls) < 0)
         if len(gi):
+            k, kn = stiffness(r[gi])
             np.add.at(k_row, gi, k * inv[gi])
-            np.add.at(g_row, gi, gamma(m[gi]) * inv[gi])
+            np.add.at(g_row, gi, law.damping.gamma_host(c, m[gi], kn) * inv[gi])
             count += len(gi)
     if count == 0 or k_row.max() <= 0:
         return
@@ -152,17 +124,20 @@ def _contacts_mode(scene, pairs, modes, dn_mode, dn_coef, zeta_n):
     modes["contacts"] = (leapfrog_limit(omega, zeta), omega, zeta)
 
 
-def critical_dt(scene, pairs=None, *, tunnel_fraction: float = TUNNEL_FRACTION) -> Estimate:
+def critical_dt(scene, pairs=None, *, tunnel_fraction: float = TUNNEL_FRACTION,
+                law: ContactLaw | None = None) -> Estimate:
     """Estimate the critical leapfrog step of a scene (see the module docstring).
 
     pairs: optional (m, 2) array of grains in contact now, for the contacts bound (the walls'
-    contacts are found here). tunnel_fraction: the engine's tunnelling guard (travel mode)."""
+    contacts are found here). tunnel_fraction: the engine's tunnelling guard (travel mode).
+    law: the contact law (default: the one the scene's [contact] names)."""
     c = scene.contact
+    law = ContactLaw.for_contact(c) if law is None else law.complete(c)
     m, r = scene.m, scene.r
     inertia = scene.inertia
     free = ~scene.fixed
-    (dn_mode, dn_coef), (dt_mode, dt_coef) = damping_of(c)
-    zeta_n = dn_coef if dn_mode == dmp.RESTITUTION else None
+    zeta_n = law.damping.coefficient(c) if law.damping.mode == dmp.RESTITUTION else None
+    overlap = reachable_overlap(scene, law)
     mf = m[free] if free.any() else m
     mmin, mmax = float(mf.min()), float(mf.max())
     modes: dict = {}
@@ -171,24 +146,30 @@ def critical_dt(scene, pairs=None, *, tunnel_fraction: float = TUNNEL_FRACTION) 
     wall_m = [mmin, mmax] if (scene.walls or scene.fixed.any()) else []
     if scene.n >= 2 and not pair_m:
         wall_m = [mmin, mmax]
-    for me in pair_m:
-        _mode(modes, "normal pair", c.kn, me, 1.0, dn_mode, dn_coef, zeta_n)
-    for me in wall_m:
-        _mode(modes, "normal wall", c.kn, me, 1.0, dn_mode, dn_coef, zeta_n)
-    if c.friction:
-        for me in pair_m + wall_m:
-            _mode(modes, "tangential", c.kt, me, 3.0, dt_mode, dt_coef)
-    if c.rolling:
+    # the radii R* of those contacts: the largest (the stiffest for a nonlinear law, as stiff as any
+    # for a linear one) and the smallest (the rolling spring k_t R*^2 on the lightest grains)
+    rmin, rmax = float(r.min()), float(r.max())
+    pair_r = [rmax / 2.0, rmin / 2.0] if pair_m else []
+    wall_r = [rmax, rmin] if wall_m else []
+    for me, re in zip(pair_m, pair_r):
+        ks = law.stiffness(c, re, overlap(re))
+        _mode(modes, "normal pair", float(ks["normal"]), me, 1.0, law.damping, c, zeta_n)
+    for me, re in zip(wall_m, wall_r):
+        ks = law.stiffness(c, re, overlap(re))
+        _mode(modes, "normal wall", float(ks["normal"]), me, 1.0, law.damping, c, zeta_n)
+    if law.tangential is not None:
+        for me, re in zip(pair_m + wall_m, pair_r + wall_r):
+            ks = law.stiffness(c, re, overlap(re))
+            _mode(modes, "tangential", float(ks["tangential"]), me, 3.0, law.tangential_damping, c)
+    if law.rolling is not None:
         imin = float(inertia[free].min()) if free.any() else float(inertia.min())
-        rmin = float(r.min())
-        kr = c.k_roll if c.k_roll is not None else (c.kt if c.friction else c.kn) * (rmin / 2.0) ** 2
-        _mode(modes, "rolling", kr, imin / 2.0, 1.0, dmp.NONE, 0.0)
+        kr = float(law.stiffness(c, rmin / 2.0, overlap(rmin / 2.0))["rolling"])
+        _mode(modes, "rolling", kr, imin / 2.0, 1.0, None, c)
         if scene.walls or scene.fixed.any():
             # against a wall r* = r and the grain turns alone: k_r = k_t r^2 on I (4x the pair's k_r / (I/2))
             rw = float(r[free].min()) if free.any() else rmin
-            krw = c.k_roll if c.k_roll is not None else (c.kt if c.friction else c.kn) * rw ** 2
-            _mode(modes, "rolling", krw, imin, 1.0, dmp.NONE, 0.0)
-    _contacts_mode(scene, pairs, modes, dn_mode, dn_coef, zeta_n)
+            _mode(modes, "rolling", float(law.stiffness(c, rw, overlap(rw))["rolling"]), imin, 1.0, None, c)
+    _contacts_mode(scene, pairs, modes, law, overlap)
     speed = np.linalg.norm(scene.v, axis=1)[free] / r[free] if free.any() else np.zeros(0)
     if len(speed) and speed.max() > 0 and tunnel_fraction > 0:
         # a grain can leave a stiff contact faster than it came in: the leapfrog's energy error
@@ -206,3 +187,22 @@ def critical_dt(scene, pairs=None, *, tunnel_fraction: float = TUNNEL_FRACTION) 
     name = min(modes, key=lambda k: modes[k][0])
     dt, omega, zeta = modes[name]
     return Estimate(dt, name, omega, zeta, {k: v[0] for k, v in modes.items()})
+
+
+def reachable_overlap(scene, law):
+    """overlap(r_eff): the largest overlap (length) a contact of radius r_eff can reach in the
+    scene, for the laws whose stiffness grows with it. Its bound: the engine stops a run whose
+    overlap passes overlap_limit x the smaller radius, so no contact goes beyond that; a normal law
+    may narrow it (`reachable_overlap(contact, r_eff, m_eff, speed)`: an impact at the scene's
+    fastest approach speed)."""
+    from .simulation import DEFAULT_OVERLAP_LIMIT
+    speed = 2.0 * float(np.linalg.norm(scene.v, axis=1).max()) if scene.n else 0.0
+    m_light = float(scene.m.min())
+    narrow = getattr(law.normal, "reachable_overlap", None)
+
+    def overlap(r_eff):
+        bound = DEFAULT_OVERLAP_LIMIT * np.asarray(r_eff, float)
+        if narrow is None:
+            return bound
+        return np.minimum(bound, narrow(scene.contact, r_eff, m_light, speed))
+    return overlap

@@ -64,3 +64,31 @@ def _vec2(v, name: str) -> np.ndarray:
     if a.shape != (2,) or not np.all(np.isfinite(a)):
         raise SceneError(f"walls: {name} = {v!r} must be two finite numbers, e.g. [0.0, 1.0]")
     return a
+
+
+# ---------------------------------------------------------------------- geometry (numpy and kernel twins)
+LINE, SEGMENT = 0, 1      # Wall.as_row()[0]
+
+
+def wall_gap(x, r, wall):
+    """delta_n (n,) of grains (x (n, 2), r (n,)) against `wall`, and the unit vectors (n, 2) from
+    each grain's centre towards its closest point on the wall. The kernels' twin is
+    `demlab.contact.geometry.wall_gap` (kept apart so that reading a scene does not import Taichi)."""
+    x = np.atleast_2d(np.asarray(x, float))
+    if wall.kind == "line":
+        return (x - wall.point) @ wall.normal - r, np.broadcast_to(-wall.normal, x.shape).copy()
+    ab = wall.b - wall.a
+    u = np.clip(((x - wall.a) @ ab) / (ab @ ab), 0.0, 1.0)
+    d = wall.a + u[:, None] * ab - x
+    dist = np.linalg.norm(d, axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        n = np.where(dist[:, None] > 0, d / dist[:, None], 0.0)
+    return dist - r, n
+
+
+def wall_gaps(x, r, walls) -> np.ndarray:
+    """(n, w) signed gaps delta_n between grains (x, r) and each wall (< 0: in contact)."""
+    out = np.zeros((len(r), len(walls)))
+    for k, w in enumerate(walls):
+        out[:, k] = wall_gap(x, r, w)[0]
+    return out

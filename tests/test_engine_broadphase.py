@@ -30,7 +30,7 @@ def run_and_compare(scene, broadphase, steps, every):
         seen.append((ref, as_set(ct["pairs"])))
 
     with Simulation(scene, broadphase=broadphase, pair_capacity=BIG) as sim:
-        assert sim.summary()["physics"] == ["normal", "tangential"] and hasattr(sim.eng, "pair_dt")
+        assert sim.summary()["physics"] == ["normal", "tangential"] and sim.eng.pair_hist
         check(sim)
         sim.run(steps=steps, callback=check, every=every)
         final = sim.state()

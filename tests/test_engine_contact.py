@@ -1,4 +1,4 @@
-"""Normal contact against the linear spring-dashpot's closed forms (DESIGN.md, "Reference results"),
+"""Normal contact against the linear spring-dashpot's closed forms (docs/contact_laws.md),
 and the leapfrog stability limit 2 / omega of a contact spring.
 
     omega0 = sqrt(k_n / m*),  zeta = gamma_n / (2 sqrt(m* k_n)),  e = exp(-pi zeta / sqrt(1 - zeta^2)),
@@ -168,8 +168,8 @@ def test_estimate_counts_wall_contacts():
 
 def test_frictionless_scene_compiles_no_tangential_code():
     with Simulation(two_grains_overlapping(1e-4)) as sim:
-        assert not hasattr(sim.eng, "pair_dt") and not hasattr(sim.eng, "old_dt")
-        assert not hasattr(sim.eng, "wdt") and not hasattr(sim.eng, "pair_dr")
+        assert sim.eng.pair_hist == [] and sim.eng.old_hist == [] and sim.eng.wall_hist == []
+        assert not hasattr(sim.eng, "pmr")
         assert sim.summary()["physics"] == ["normal", "walls"]
         ct = sim.contacts()
         assert "delta_t" not in ct and "theta_r" not in ct

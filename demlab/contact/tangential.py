@@ -4,16 +4,30 @@
     F_t      = -k_t delta_t - gamma_t v_t  (trial force)
     if |F_t| > mu F_n:  F_t = sign(F_t) mu F_n   and the spring is held at the bound,
                         delta_t = -(F_t + gamma_t v_t) / k_t   (= -/+ mu F_n / k_t without dashpot)
-The spring is reset to zero by the engine when the contact opens.
+The spring is reset to zero by the engine when the contact opens (its energy is then booked as
+dissipated).
 """
 import taichi as ti
 
+from ..errors import SceneError
+from .model import Param, SubModel, non_negative, positive
+
 
 @ti.data_oriented
-class CoulombSpring:
-    """Incremental tangential spring with a Coulomb slider ("linear_history" in LAMMPS terms)."""
+class CoulombSpring(SubModel):
+    """Incremental tangential spring with a Coulomb slider ("linear_history" in LAMMPS terms).
 
+    `formula`: an object whose `update(delta_t, du_t, v_t, f_n, kt, gamma_t, mu)` replaces this
+    one's (a student's exercise)."""
+
+    kind = "tangential"
     name = "linear_history"
+    params = (Param("kt", lambda c: c.kt), Param("mu", lambda c: c.mu))
+    history = ("delta_t",)
+
+    def __init__(self, formula=None):
+        super().__init__()
+        self.formula = self if formula is None else formula
 
     @ti.func
     def update(self, delta_t, du_t, v_t, f_n, kt, gamma_t, mu):
@@ -27,3 +41,40 @@ class CoulombSpring:
             ft = cap if ft > 0 else -cap
             dt_new = -(ft + gamma_t * v_t) / kt
         return ft, dt_new
+
+    @ti.func
+    def stiffness_at(self, prm: ti.template(), g):
+        return prm[ti.static(self.slot["kt"])]
+
+    @ti.func
+    def evaluate(self, prm: ti.template(), g, delta_t, f_n, dashpot: ti.template()):
+        """(F_t, new delta_t, energy dissipated over the step) at a contact of geometry g."""
+        kt = self.stiffness_at(prm, g)
+        gamma_t = dashpot.gamma(prm, g.m_eff, kt)
+        ft, delta_t_new = self.formula.update(delta_t, g.du, g.vt, f_n, kt, gamma_t, prm[ti.static(self.slot["mu"])])
+        # work of F_t on the step minus what the spring stored; F_t taken at mid-step for its
+        # elastic part so that a sticking spring dissipates nothing
+        diss = -(ft + 0.5 * kt * (delta_t_new - delta_t)) * g.du - 0.5 * kt * (delta_t_new * delta_t_new - delta_t * delta_t)
+        return ft, delta_t_new, diss
+
+    @ti.func
+    def released(self, prm: ti.template(), delta_t, r_eff):
+        """The energy the spring held, lost when the contact opens."""
+        return 0.5 * prm[ti.static(self.slot["kt"])] * delta_t * delta_t
+
+    # ---------------------------------------------------------------- host side
+    def validate(self, contact):
+        positive(contact.kt, "contact.kt", "e.g. kt = 2/7 kn, or omit kt and mu for frictionless grains")
+        if contact.mu is None:
+            raise SceneError("contact.kt is set but contact.mu is not; fix: give mu (e.g. mu = 0.5), or omit kt")
+        non_negative(contact.mu, "contact.mu", "e.g. mu = 0.5")
+
+    def stiffness(self, contact, r_eff, overlap):
+        """k_t (force/length): constant."""
+        return contact.kt + 0.0 * r_eff
+
+    def energy(self, contact, delta_t, delta_n, r_eff):
+        return 0.5 * contact.kt * delta_t ** 2
+
+    def lammps(self, contact, x_gammat):
+        return ["tangential", "linear_history", contact.kt, x_gammat, contact.mu]

@@ -84,25 +84,31 @@ def _f(x) -> str:
     return repr(float(x))
 
 
+def _word(w) -> str:
+    """A word of a sub-model's LAMMPS words: keywords as they are, numbers exactly."""
+    return w if isinstance(w, str) else _f(w)
+
+
 # ---------------------------------------------------------------------- coefficients
 def _law_numbers(contact, m_eff: float, r_eff: float) -> dict:
     """demlab's contact law at one contact class (reduced mass m_eff, radius r_eff): the values
     LAMMPS needs, in demlab's units (eta in force per velocity, k_r as a moment per radian)."""
-    from ..contact.damping import gamma_host
-    from ..stability import damping_of
-    from ..contact.damping import CONSTANT, MASS
-    (dn_mode, dn_coef), (dt_mode, dt_coef) = damping_of(contact)
-    kt = contact.kt or 0.0
-    eta_n = gamma_host(dn_mode, dn_coef, m_eff, contact.kn)
-    eta_t = gamma_host(dt_mode, dt_coef, m_eff, kt) if contact.friction else 0.0
+    from ..contact import CONSTANT, MASS, ContactLaw
+    law = ContactLaw.for_contact(contact)
+    dn_mode, dn_coef = law.damping.mode, law.damping.coefficient(contact)
+    dt_mode, dt_coef = law.tangential_damping.mode, law.tangential_damping.coefficient(contact)
+    # the stiffnesses the dashpots are evaluated with (constant for the linear springs)
+    ks = law.stiffness(contact, r_eff, 0.0)
+    eta_n = float(law.damping.gamma_host(contact, m_eff, ks["normal"]))
+    eta_t = float(law.tangential_damping.gamma_host(contact, m_eff, ks["tangential"])) if law.tangential else 0.0
     # the same per unit reduced mass (1/time, LAMMPS' mass_velocity and gran/hooke), exact when given so
     nu_n = dn_coef if dn_mode == MASS else eta_n / m_eff
     nu_t = dt_coef if (dt_mode == MASS and contact.friction) else eta_t / m_eff
     # tangential dashpot over normal dashpot (granular's x_gammat); exact when both scale alike
     x_t = (dt_coef / dn_coef if dt_mode == dn_mode and dn_mode in (MASS, CONSTANT) else eta_t / eta_n) \
         if (contact.friction and eta_n > 0) else 0.0
-    k_r = contact.k_roll if contact.k_roll is not None else (kt if contact.friction else contact.kn) * r_eff ** 2
-    return dict(eta_n=eta_n, eta_t=eta_t, nu_n=nu_n, nu_t=nu_t, x_t=x_t, k_r=k_r, dn_mode=dn_mode)
+    k_r = float(ks["rolling"]) if law.rolling else 0.0
+    return dict(law=law, eta_n=eta_n, eta_t=eta_t, nu_n=nu_n, nu_t=nu_t, x_t=x_t, k_r=k_r, dn_mode=dn_mode)
 
 
 def _granular_args(contact, m_eff, r_eff, where):
@@ -110,21 +116,24 @@ def _granular_args(contact, m_eff, r_eff, where):
     from ..contact.damping import MASS
     c = contact
     v = _law_numbers(c, m_eff, r_eff)
+    law = v["law"]
     mass_mode = v["dn_mode"] == MASS
     eta_written = v["nu_n"] if mass_mode else v["eta_n"]
-    words = ["hooke", _f(c.kn), _f(eta_written)]
-    if c.friction:
+    if law.cohesion is not None:
+        law.cohesion.lammps(c, r_eff, m_eff)
+    words = [_word(w) for w in law.normal.lammps(c, eta_written)]
+    if law.tangential is not None:
         if v["eta_n"] == 0.0 and v["eta_t"] > 0.0:
             raise SceneError(
                 f"contact: a tangential dashpot (gamma_t) with an elastic normal contact (no restitution, gamma_n "
                 f"or gamma_n_mass) cannot be written in LAMMPS' pair_style granular, whose tangential damping is "
                 f"x_gammat * eta_n ({where}); fix: export with --pair hooke (gran/hooke/history), or give a normal "
                 f"damping")
-        words += ["tangential", "linear_history", _f(c.kt), _f(v["x_t"]), _f(c.mu)]
+        words += [_word(w) for w in law.tangential.lammps(c, v["x_t"])]
     else:
         words += ["tangential", "linear_nohistory", "0.0", "0.0"]
-    if c.rolling:
-        words += ["rolling", "sds", _f(v["k_r"] / r_eff ** 2), "0.0", _f(c.mu_roll)]
+    if law.rolling is not None:
+        words += [_word(w) for w in law.rolling.lammps(c, v["k_r"], r_eff)]
     words += ["damping", "mass_velocity" if mass_mode else "velocity"]
     return words
 
@@ -136,6 +145,9 @@ def _hooke_args(contact, m_eff, r_eff, where):
         raise SceneError(f"contact.mu_roll = {c.mu_roll}: gran/hooke/history has no rolling resistance ({where}); "
                          f"fix: export with --pair granular")
     v = _law_numbers(c, m_eff, r_eff)
+    if v["law"].normal.name != "hooke" or v["law"].cohesion is not None:
+        raise SceneError(f"contact: gran/hooke/history writes only the linear spring without cohesion ({where}); "
+                         f"fix: export with --pair granular")
     kt = c.kt if c.friction else 0.0
     mu = c.mu if c.friction else 0.0
     return [_f(c.kn), _f(kt), _f(v["nu_n"]), _f(v["nu_t"]), _f(mu), "1"]

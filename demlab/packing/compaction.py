@@ -37,7 +37,7 @@ import numpy as np
 from .. import analysis
 from ..errors import FaultError, SceneError
 from ..scene import Contact, Run, Scene
-from ..walls import Wall
+from ..walls import Wall, wall_gap
 from .container import Box, ConvexPolygon
 from .core import Packing
 
@@ -144,16 +144,9 @@ def love_weber_stress(x, r, contacts: dict, walls, area: float) -> np.ndarray:
         dist = np.empty(len(g))
         for k in np.unique(w):
             sel = w == k
-            wall = walls[k]
-            if wall.kind == "line":
-                nvec[sel] = wall.normal
-                dist[sel] = (x[g[sel]] - wall.point) @ wall.normal
-            else:
-                ab = wall.b - wall.a
-                u = np.clip(((x[g[sel]] - wall.a) @ ab) / (ab @ ab), 0.0, 1.0)
-                d = x[g[sel]] - (wall.a + u[:, None] * ab)
-                dist[sel] = np.linalg.norm(d, axis=1)
-                nvec[sel] = d / dist[sel][:, None]
+            # from the wall to the centre: the opposite of wall_gap's vector, at the centre's distance
+            gap, towards = wall_gap(x[g[sel]], 0.0, walls[k])
+            dist[sel], nvec[sel] = gap, -towards
         # the wall pushes the grain along n; its branch vector is -dist n: compression positive
         sigma = sigma + np.einsum("c,ci,cj->ij", contacts["wall_fn"] * dist, nvec, nvec) / area
     return sigma

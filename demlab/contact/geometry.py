@@ -1,0 +1,62 @@
+"""The geometry of one contact, computed once and handed to every sub-model of the law.
+
+    delta_n   overlap (length; < 0 while touching)
+    n         unit normal from grain i towards its partner (grain j, or the wall)
+    t         n rotated by +90 degrees
+    vn        d(delta_n)/dt (length/time; < 0 while approaching)
+    vt        tangential relative velocity of the contact points, rotation included (omega x r)
+    du        tangential displacement increment of this step (length)
+    dtheta    relative rotation increment of this step (radians; rolling)
+    r_eff     R*: r_i r_j / (r_i + r_j), r_i against a wall
+    m_eff     m*: m_i m_j / (m_i + m_j), m_i against a wall
+    dt        the time step
+
+Pairs and walls differ only in what they pass in (a wall is a partner with infinite mass and
+radius, moving at the wall's velocity).
+"""
+import taichi as ti
+
+from ..walls import LINE
+
+_TYPES = {}
+
+
+def geometry_type(fp):
+    """The Geometry struct in the engine's precision (ti.f64 or ti.f32)."""
+    if fp not in _TYPES:
+        vec = ti.types.vector(2, fp)
+        _TYPES[fp] = ti.types.struct(delta_n=fp, n=vec, t=vec, vn=fp, vt=fp, du=fp, dtheta=fp,
+                                     r_eff=fp, m_eff=fp, dt=fp)
+    return _TYPES[fp]
+
+
+@ti.func
+def contact_geometry(geometry: ti.template(), n, delta_n, v_rel, spin_t, dx_rel, turn_t, dtheta,
+                     r_eff, m_eff, dt):
+    """n: unit normal (i -> partner); v_rel, dx_rel: velocity and step displacement of i minus the
+    partner's; spin_t, turn_t: what rotation adds to the contact points' tangential velocity and
+    displacement (omega_i r_i + omega_j r_j, and the same with the step's rotations)."""
+    t = ti.Vector([-n[1], n[0]])
+    return geometry(delta_n=delta_n, n=n, t=t, vn=-v_rel.dot(n), vt=v_rel.dot(t) + spin_t,
+                    du=dx_rel.dot(t) + turn_t, dtheta=dtheta, r_eff=r_eff, m_eff=m_eff, dt=dt)
+
+
+@ti.func
+def wall_gap(kind, p, q, x, r):
+    """delta_n of a grain (centre x, radius r) against a wall row (kind LINE: point p, inward unit
+    normal q; SEGMENT: ends p, q), and the unit vector from the centre towards the wall: the
+    kernels' twin of demlab.walls.wall_gap."""
+    n = ti.Vector([0.0, 0.0])
+    delta_n = 1.0
+    if kind == LINE:
+        delta_n = (x - p).dot(q) - r
+        n = -q
+    else:
+        ab = q - p
+        u = ti.min(ti.max((x - p).dot(ab) / ab.dot(ab), 0.0), 1.0)
+        d = p + u * ab - x
+        dist = d.norm()
+        delta_n = dist - r
+        if dist > 0:
+            n = d / dist
+    return delta_n, n
