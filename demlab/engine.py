@@ -192,8 +192,9 @@ class Engine:
     def _estimate_bytes(self):
         """Bytes held by this engine's fields (what the scene's physics made it allocate)."""
         total = 0
-        for f in vars(self).values():
-            if isinstance(f, ti.Field):
+        fields = [f for f in vars(self).values() if isinstance(f, ti.Field)]
+        fields += [f for v in vars(self).values() if isinstance(v, list) for f in v if isinstance(f, ti.Field)]
+        for f in fields:
                 comps = f.n * f.m if isinstance(f, ti.MatrixField) else 1
                 total += int(np.prod(f.shape)) * comps * (4 if f.dtype in (ti.f32, ti.i32, ti.u32) else 8)
         return total
@@ -370,7 +371,7 @@ class Engine:
                                  self.om_est[i] * ri + self.om_est[j] * rj, self.dx[i] - self.dx[j],
                                  self.dth[i] * ri + self.dth[j] * rj, self.dth[i] - self.dth[j],
                                  self.r[i] * self.r[j] / sum_r, 1.0 / (self.inv_m[i] + self.inv_m[j]),
-                                 ti.cast(self.sf[Engine.DT], self.fp))
+                                 ti.cast(self.sf[Engine.DT], self.fp), 0)
             fn, ft, mr, h, diss = self.law.evaluate(self.prm, g, self.load(self.pair_hist, q))
             self.pf[q] = -fn * g.n + ft * g.t
             self.pft[q] = ft
@@ -414,7 +415,7 @@ class Engine:
         k = i * self.W + w
         if dn < 0.0:
             g = contact_geometry(self.Geometry, n, dn, self.v_est[i] - vw, self.om_est[i] * ri,
-                                 self.dx[i] - vw * dt, self.dth[i] * ri, self.dth[i], ri, self.m[i], dt)
+                                 self.dx[i] - vw * dt, self.dth[i] * ri, self.dth[i], ri, self.m[i], dt, 1)
             fn, ft, mr, h, diss = self.law.evaluate(self.prm, g, self.load(self.wall_hist, k))
             f = -fn * n + ft * g.t
             tq = ri * ft + mr

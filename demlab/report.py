@@ -231,9 +231,9 @@ def _jacobians(scene):
     inv = np.where(scene.fixed, 0.0, 1.0 / m)
     rows = []
 
-    def add(jn, jt, jr, m_eff, r_eff, delta_n):
+    def add(jn, jt, jr, m_eff, r_eff, delta_n, wall=False):
         # the law's stiffnesses at the contact's present overlap (linearised about the start)
-        ks = law.stiffness(c, r_eff, max(-delta_n, 0.0))
+        ks = law.stiffness(c, r_eff, max(-delta_n, 0.0), wall)
         rows.append((jn, float(ks["normal"]), float(law.damping.gamma_host(c, m_eff, ks["normal"]))))
         if law.tangential is not None:
             kt = float(ks["tangential"])
@@ -266,7 +266,7 @@ def _jacobians(scene):
             jt[3 * i:3 * i + 2], jt[3 * i + 2] = t, scene.r[i]
             jr = np.zeros(3 * n)
             jr[3 * i + 2] = 1.0
-            add(jn, jt, jr, m[i], scene.r[i], gaps[i, w])
+            add(jn, jt, jr, m[i], scene.r[i], gaps[i, w], wall=True)
     return rows
 
 

@@ -593,7 +593,7 @@ class Simulation:
         el = self.law.elastic_energy(sc.contact, ct["delta_n"], ct["r_eff"], ct)
         if self.cfg.walls:
             el += self.law.elastic_energy(sc.contact, ct["wall_delta_n"], ct["wall_r_eff"],
-                                          {name: ct["wall_" + name] for name in self.law.history_names})
+                                          {name: ct["wall_" + name] for name in self.law.history_names}, wall=True)
         diss = work = 0.0
         if self.cfg.energy:
             diss = float(np.sum(self.eng.e_diss.to_numpy()[:self.n]))

@@ -93,9 +93,9 @@ def _contacts_mode(scene, pairs, modes, law, overlap):
     k_row = np.zeros(n)
     g_row = np.zeros(n)
 
-    def stiffness(r_eff):
+    def stiffness(r_eff, wall=False):
         """Per contact: the stiffer of the normal and the (3x) tangential mode; and k_n."""
-        ks = law.stiffness(c, r_eff, overlap(r_eff))
+        ks = law.stiffness(c, r_eff, overlap(r_eff, wall), wall)
         return np.maximum(ks["normal"], 3.0 * ks.get("tangential", 0.0)), ks["normal"]
 
     count = 0
@@ -113,7 +113,7 @@ def _contacts_mode(scene, pairs, modes, law, overlap):
     if scene.walls:
         gi, _ = np.nonzero(wall_gaps(scene.x, scene.r, scene.walls) < 0)
         if len(gi):
-            k, kn = stiffness(r[gi])
+            k, kn = stiffness(r[gi], wall=True)
             np.add.at(k_row, gi, k * inv[gi])
             np.add.at(g_row, gi, law.damping.gamma_host(c, m[gi], kn) * inv[gi])
             count += len(gi)
@@ -155,11 +155,11 @@ def critical_dt(scene, pairs=None, *, tunnel_fraction: float = TUNNEL_FRACTION,
         ks = law.stiffness(c, re, overlap(re))
         _mode(modes, "normal pair", float(ks["normal"]), me, 1.0, law.damping, c, zeta_n)
     for me, re in zip(wall_m, wall_r):
-        ks = law.stiffness(c, re, overlap(re))
+        ks = law.stiffness(c, re, overlap(re, True), True)
         _mode(modes, "normal wall", float(ks["normal"]), me, 1.0, law.damping, c, zeta_n)
     if law.tangential is not None:
-        for me, re in zip(pair_m + wall_m, pair_r + wall_r):
-            ks = law.stiffness(c, re, overlap(re))
+        for me, re, wall in zip(pair_m + wall_m, pair_r + wall_r, [False] * len(pair_m) + [True] * len(wall_m)):
+            ks = law.stiffness(c, re, overlap(re, wall), wall)
             _mode(modes, "tangential", float(ks["tangential"]), me, 3.0, law.tangential_damping, c)
     if law.rolling is not None:
         imin = float(inertia[free].min()) if free.any() else float(inertia.min())
@@ -168,7 +168,7 @@ def critical_dt(scene, pairs=None, *, tunnel_fraction: float = TUNNEL_FRACTION,
         if scene.walls or scene.fixed.any():
             # against a wall r* = r and the grain turns alone: k_r = k_t r^2 on I (4x the pair's k_r / (I/2))
             rw = float(r[free].min()) if free.any() else rmin
-            _mode(modes, "rolling", float(law.stiffness(c, rw, overlap(rw))["rolling"]), imin, 1.0, None, c)
+            _mode(modes, "rolling", float(law.stiffness(c, rw, overlap(rw, True), True)["rolling"]), imin, 1.0, None, c)
     _contacts_mode(scene, pairs, modes, law, overlap)
     speed = np.linalg.norm(scene.v, axis=1)[free] / r[free] if free.any() else np.zeros(0)
     if len(speed) and speed.max() > 0 and tunnel_fraction > 0:
@@ -190,19 +190,35 @@ def critical_dt(scene, pairs=None, *, tunnel_fraction: float = TUNNEL_FRACTION,
 
 
 def reachable_overlap(scene, law):
-    """overlap(r_eff): the largest overlap (length) a contact of radius r_eff can reach in the
-    scene, for the laws whose stiffness grows with it. Its bound: the engine stops a run whose
-    overlap passes overlap_limit x the smaller radius, so no contact goes beyond that; a normal law
-    may narrow it (`reachable_overlap(contact, r_eff, m_eff, speed)`: an impact at the scene's
-    fastest approach speed)."""
+    """overlap(r_eff, wall): the largest overlap (length) a contact of radius r_eff can reach in
+    the scene, for the laws whose stiffness grows with it. The engine stops a run whose overlap
+    passes overlap_limit x the smaller radius, so no contact goes beyond that; a normal law may
+    narrow it with `reachable_overlap(contact, r_eff, m_eff, speed, wall)`: the overlap of an
+    impact of the scene's lightest grain at the fastest approach it can have (twice the fastest
+    grain's speed, or a fall across the whole scene under gravity), or the largest overlap
+    present at the start if that is more."""
     from .simulation import DEFAULT_OVERLAP_LIMIT
-    speed = 2.0 * float(np.linalg.norm(scene.v, axis=1).max()) if scene.n else 0.0
-    m_light = float(scene.m.min())
     narrow = getattr(law.normal, "reachable_overlap", None)
+    v = np.linalg.norm(scene.v, axis=1)
+    free = ~scene.fixed
+    g = float(np.linalg.norm(scene.run.gravity))
+    height = float(np.ptp(scene.x @ (np.asarray(scene.run.gravity, float) / g))) + 2.0 * float(scene.r.max()) \
+        if g > 0 else 0.0
+    speed = max(2.0 * float(v[free].max()) if free.any() else 0.0, math.sqrt(2.0 * g * height))
+    m_light = float(scene.m[free].min()) if free.any() else float(scene.m.min())
+    present = 0.0
+    if scene.n > 1:
+        from scipy.spatial import cKDTree
+        pairs = cKDTree(scene.x).query_pairs(2.0 * float(scene.r.max()), output_type="ndarray")
+        if len(pairs):
+            present = max(present, float(np.max(scene.r[pairs[:, 0]] + scene.r[pairs[:, 1]]
+                                                 - np.linalg.norm(scene.x[pairs[:, 0]] - scene.x[pairs[:, 1]], axis=1))))
+    if scene.walls:
+        present = max(present, float(np.max(-wall_gaps(scene.x, scene.r, scene.walls))))
 
-    def overlap(r_eff):
+    def overlap(r_eff, wall=False):
         bound = DEFAULT_OVERLAP_LIMIT * np.asarray(r_eff, float)
         if narrow is None:
             return bound
-        return np.minimum(bound, narrow(scene.contact, r_eff, m_light, speed))
+        return np.minimum(bound, np.maximum(present, narrow(scene.contact, r_eff, m_light, speed, wall)))
     return overlap

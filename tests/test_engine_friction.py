@@ -1,6 +1,6 @@
-"""Friction, rotation and rolling resistance against rigid-body mechanics (DESIGN.md, "Reference
-results"): a disk rolling and one sliding down an incline, an oblique impact in gross sliding, and a
-disk braked by rolling resistance.
+"""Friction, rotation and rolling resistance against rigid-body mechanics: a disk
+rolling and one sliding down an incline, an oblique impact in gross sliding, and a disk braked by
+rolling resistance.
 
 Physics: friction + walls + gravity + restitution (one engine), then the same with rolling
 resistance (a second one). Every scene is one disk on one line wall.

@@ -99,7 +99,7 @@ def box(x0, y0, x1, y1):
 
 
 def zeta_of(e):
-    """Damping ratio of a linear spring-dashpot with restitution e (DESIGN.md's reference formula)."""
+    """Damping ratio of a linear spring-dashpot with restitution e (docs/contact_laws.md)."""
     le = math.log(e)
     return -le / math.sqrt(math.pi ** 2 + le ** 2)
 

@@ -1,5 +1,5 @@
 """A scene file with a [packing] table, end to end: Scene.from_toml and `demlab run` with steps = 0
-(which writes the packing itself as final.npz, DESIGN.md's contract)."""
+(which writes the packing itself as final.npz, the README's contract)."""
 import json
 import math
 

@@ -10,6 +10,7 @@
     r_eff     R*: r_i r_j / (r_i + r_j), r_i against a wall
     m_eff     m*: m_i m_j / (m_i + m_j), m_i against a wall
     dt        the time step
+    wall      1 against a wall (a rigid, flat partner), 0 between grains
 
 Pairs and walls differ only in what they pass in (a wall is a partner with infinite mass and
 radius, moving at the wall's velocity).
@@ -26,19 +27,19 @@ def geometry_type(fp):
     if fp not in _TYPES:
         vec = ti.types.vector(2, fp)
         _TYPES[fp] = ti.types.struct(delta_n=fp, n=vec, t=vec, vn=fp, vt=fp, du=fp, dtheta=fp,
-                                     r_eff=fp, m_eff=fp, dt=fp)
+                                     r_eff=fp, m_eff=fp, dt=fp, wall=ti.i32)
     return _TYPES[fp]
 
 
 @ti.func
 def contact_geometry(geometry: ti.template(), n, delta_n, v_rel, spin_t, dx_rel, turn_t, dtheta,
-                     r_eff, m_eff, dt):
+                     r_eff, m_eff, dt, wall):
     """n: unit normal (i -> partner); v_rel, dx_rel: velocity and step displacement of i minus the
     partner's; spin_t, turn_t: what rotation adds to the contact points' tangential velocity and
     displacement (omega_i r_i + omega_j r_j, and the same with the step's rotations)."""
     t = ti.Vector([-n[1], n[0]])
     return geometry(delta_n=delta_n, n=n, t=t, vn=-v_rel.dot(n), vt=v_rel.dot(t) + spin_t,
-                    du=dx_rel.dot(t) + turn_t, dtheta=dtheta, r_eff=r_eff, m_eff=m_eff, dt=dt)
+                    du=dx_rel.dot(t) + turn_t, dtheta=dtheta, r_eff=r_eff, m_eff=m_eff, dt=dt, wall=wall)
 
 
 @ti.func

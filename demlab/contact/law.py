@@ -9,6 +9,8 @@ about contacts: parameters and their slots, history, stored energy, stiffness, L
 
 import copy
 
+import numpy as np
+
 import taichi as ti
 
 from ..errors import SceneError
@@ -109,6 +111,7 @@ class ContactLaw:
                 raise SceneError("contact.mu_roll: the default rolling stiffness k_t r*^2 needs a constant kt (or kn); "
                                  "fix: give contact.k_roll")
             self.rolling.default_slot = ref
+        self.history_models = [m for m in self.models() if m.history]
         self.has = {kind: getattr(self, kind) is not None for kind in ORDER}     # for ti.static branches
         self.first_slot, self.n_params = first_slot, k - first_slot
         return self.n_params
@@ -124,19 +127,16 @@ class ContactLaw:
     # ---------------------------------------------------------------- kernels
     @ti.func
     def evaluate(self, prm: ti.template(), g, h):
-        """The law at one contact of geometry g, history h (a vector, one entry per history name).
+        """The law at one contact of geometry g, history h (a vector, one entry per history name;
+        each model reads and writes its own entries, `model.hslot[name]`).
         Returns (F_n, F_t, M_r, new h, energy dissipated over the step)."""
         fn, diss = self.normal.evaluate(prm, g, self.damping)
         ft, mr, h_new = 0.0, 0.0, h
         if ti.static(self.has["tangential"]):
-            k = ti.static(self.tangential.hslot["delta_t"])
-            ft, ht, d = self.tangential.evaluate(prm, g, h[k], fn, self.tangential_damping)
-            h_new[k] = ht
+            ft, h_new, d = self.tangential.evaluate(prm, g, h_new, fn, self.tangential_damping)
             diss += d
         if ti.static(self.has["rolling"]):
-            k = ti.static(self.rolling.hslot["theta_r"])
-            mr, hr, d = self.rolling.evaluate(prm, g, h[k], fn)
-            h_new[k] = hr
+            mr, h_new, d = self.rolling.evaluate(prm, g, h_new, fn)
             diss += d
         if ti.static(self.has["cohesion"]):
             fn += self.cohesion.force(prm, g)
@@ -146,29 +146,31 @@ class ContactLaw:
     def released(self, prm: ti.template(), h, r_eff):
         """The elastic energy the history h held, lost when the contact opens."""
         e = 0.0
-        for k in ti.static(range(len(self.history))):
-            e += self.history[k][0].released(prm, h[k], r_eff)
+        for model in ti.static(self.history_models):
+            e += model.released(prm, h, r_eff)
         return e
 
     # ---------------------------------------------------------------- host side
-    def elastic_energy(self, contact, delta_n, r_eff, history: dict) -> float:
-        """Energy stored at contacts (delta_n, r_eff: arrays; history: name -> array)."""
-        e = float(self.normal.energy(contact, delta_n, r_eff).sum()) if len(delta_n) else 0.0
-        for model, name in self.history:
-            if len(delta_n):
-                e += float(model.energy(contact, history[name], delta_n, r_eff).sum())
-        if self.cohesion is not None and len(delta_n):
-            e += float(self.cohesion.energy(contact, delta_n, r_eff).sum())
+    def elastic_energy(self, contact, delta_n, r_eff, history: dict, wall: bool = False) -> float:
+        """Energy stored at contacts (delta_n, r_eff: arrays; history: name -> array; wall: the
+        contacts are grain-wall ones)."""
+        if not len(delta_n):
+            return 0.0
+        e = float(np.sum(self.normal.energy(contact, delta_n, r_eff, wall)))
+        for model in self.history_models:
+            e += float(np.sum(model.energy(contact, history, delta_n, r_eff)))
+        if self.cohesion is not None:
+            e += float(np.sum(self.cohesion.energy(contact, delta_n, r_eff, wall)))
         return e
 
-    def stiffness(self, contact, r_eff, overlap) -> dict:
+    def stiffness(self, contact, r_eff, overlap, wall: bool = False) -> dict:
         """{"normal", "tangential", "rolling"}: the stiffnesses the critical step is estimated from,
-        at contacts of radius r_eff and overlap `overlap` (> 0, the largest the scene can reach)."""
-        out = {"normal": self.normal.stiffness(contact, r_eff, overlap)}
+        at contacts of radius r_eff and overlap `overlap` (>= 0, the largest the scene can reach)."""
+        out = {"normal": self.normal.stiffness(contact, r_eff, overlap, wall)}
         if self.tangential is not None:
-            out["tangential"] = self.tangential.stiffness(contact, r_eff, overlap)
+            out["tangential"] = self.tangential.stiffness(contact, r_eff, overlap, wall)
         if self.rolling is not None:
-            out["rolling"] = self.rolling.stiffness(contact, r_eff, overlap)
+            out["rolling"] = self.rolling.stiffness(contact, r_eff, overlap, wall)
         return out
 
     def physics(self):

@@ -47,11 +47,11 @@ class LinearSpringDashpot(SubModel):
     def validate(self, contact):
         positive(contact.kn, "contact.kn", "e.g. kn = 1.0e5")
 
-    def stiffness(self, contact, r_eff, overlap):
+    def stiffness(self, contact, r_eff, overlap, wall=False):
         """k_n (force/length): constant."""
         return contact.kn + 0.0 * r_eff
 
-    def energy(self, contact, delta_n, r_eff):
+    def energy(self, contact, delta_n, r_eff, wall=False):
         """0.5 k_n delta_n^2 per contact (numpy arrays)."""
         return 0.5 * contact.kn * delta_n ** 2
 

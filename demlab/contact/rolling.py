@@ -53,15 +53,20 @@ class RollingSpring(SubModel):
         return k
 
     @ti.func
-    def evaluate(self, prm: ti.template(), g, theta_r, f_n):
-        """(M_r, new theta_r, energy dissipated over the step) at a contact of geometry g."""
+    def evaluate(self, prm: ti.template(), g, h, f_n):
+        """(M_r, h with the new theta_r, energy dissipated over the step) at a contact of geometry g."""
+        k = ti.static(self.hslot["theta_r"])
         k_r = self.k_r(prm, g.r_eff)
+        theta_r = h[k]
         m_r, theta_new = self.formula.update(theta_r, g.dtheta, f_n, k_r, prm[ti.static(self.slot["mu_roll"])], g.r_eff)
         diss = -(m_r + 0.5 * k_r * (theta_new - theta_r)) * g.dtheta - 0.5 * k_r * (theta_new * theta_new - theta_r * theta_r)
-        return m_r, theta_new, diss
+        h_new = h
+        h_new[k] = theta_new
+        return m_r, h_new, diss
 
     @ti.func
-    def released(self, prm: ti.template(), theta_r, r_eff):
+    def released(self, prm: ti.template(), h, r_eff):
+        theta_r = h[ti.static(self.hslot["theta_r"])]
         return 0.5 * self.k_r(prm, r_eff) * theta_r * theta_r
 
     # ---------------------------------------------------------------- host side
@@ -78,7 +83,7 @@ class RollingSpring(SubModel):
         if contact.k_roll is not None:
             positive(contact.k_roll, "contact.k_roll", "e.g. omit it (default kt r*^2)")
 
-    def stiffness(self, contact, r_eff, overlap):
+    def stiffness(self, contact, r_eff, overlap, wall=False):
         return self.k_roll(contact, r_eff)
 
     def lammps(self, contact, k_r, r_eff):
@@ -86,5 +91,5 @@ class RollingSpring(SubModel):
         R*: its k_roll = k_r / R*^2. No rolling dashpot."""
         return ["rolling", "sds", k_r / r_eff ** 2, 0.0, contact.mu_roll]
 
-    def energy(self, contact, theta_r, delta_n, r_eff):
-        return 0.5 * self.k_roll(contact, r_eff) * theta_r ** 2
+    def energy(self, contact, history, delta_n, r_eff):
+        return 0.5 * self.k_roll(contact, r_eff) * history["theta_r"] ** 2

@@ -44,23 +44,41 @@ class CoulombSpring(SubModel):
 
     @ti.func
     def stiffness_at(self, prm: ti.template(), g):
+        """k_t at this contact now (force/length)."""
         return prm[ti.static(self.slot["kt"])]
 
     @ti.func
-    def evaluate(self, prm: ti.template(), g, delta_t, f_n, dashpot: ti.template()):
-        """(F_t, new delta_t, energy dissipated over the step) at a contact of geometry g."""
-        kt = self.stiffness_at(prm, g)
-        gamma_t = dashpot.gamma(prm, g.m_eff, kt)
-        ft, delta_t_new = self.formula.update(delta_t, g.du, g.vt, f_n, kt, gamma_t, prm[ti.static(self.slot["mu"])])
-        # work of F_t on the step minus what the spring stored; F_t taken at mid-step for its
-        # elastic part so that a sticking spring dissipates nothing
-        diss = -(ft + 0.5 * kt * (delta_t_new - delta_t)) * g.du - 0.5 * kt * (delta_t_new * delta_t_new - delta_t * delta_t)
-        return ft, delta_t_new, diss
+    def stiffness_before(self, prm: ti.template(), h):
+        """k_t the spring had at the previous step (constant here)."""
+        return prm[ti.static(self.slot["kt"])]
 
     @ti.func
-    def released(self, prm: ti.template(), delta_t, r_eff):
+    def evaluate(self, prm: ti.template(), g, h, f_n, dashpot: ti.template()):
+        """(F_t, h with the new delta_t, energy dissipated over the step) at a contact of geometry g."""
+        k = ti.static(self.hslot["delta_t"])
+        kt = self.stiffness_at(prm, g)
+        gamma_t = dashpot.gamma(prm, g.m_eff, kt)
+        delta_t = h[k]
+        ft, delta_t_new = self.formula.update(delta_t, g.du, g.vt, f_n, kt, gamma_t, prm[ti.static(self.slot["mu"])])
+        # work of F_t on the step minus what the spring stored; F_t taken at mid-step for its
+        # elastic part so that a sticking spring dissipates nothing (a stiffness that changed with
+        # the overlap changes the stored energy too: booked here, so the books close)
+        diss = -(ft + 0.5 * kt * (delta_t_new - delta_t)) * g.du \
+            - 0.5 * (kt * delta_t_new * delta_t_new - self.stiffness_before(prm, h) * delta_t * delta_t)
+        h_new = h
+        h_new[k] = delta_t_new
+        return ft, self.remember(h_new, kt), diss
+
+    @ti.func
+    def remember(self, h, kt):
+        """Keep what stiffness_before needs (nothing for a constant k_t)."""
+        return h
+
+    @ti.func
+    def released(self, prm: ti.template(), h, r_eff):
         """The energy the spring held, lost when the contact opens."""
-        return 0.5 * prm[ti.static(self.slot["kt"])] * delta_t * delta_t
+        delta_t = h[ti.static(self.hslot["delta_t"])]
+        return 0.5 * self.stiffness_before(prm, h) * delta_t * delta_t
 
     # ---------------------------------------------------------------- host side
     def validate(self, contact):
@@ -69,12 +87,13 @@ class CoulombSpring(SubModel):
             raise SceneError("contact.kt is set but contact.mu is not; fix: give mu (e.g. mu = 0.5), or omit kt")
         non_negative(contact.mu, "contact.mu", "e.g. mu = 0.5")
 
-    def stiffness(self, contact, r_eff, overlap):
+    def stiffness(self, contact, r_eff, overlap, wall=False):
         """k_t (force/length): constant."""
         return contact.kt + 0.0 * r_eff
 
-    def energy(self, contact, delta_t, delta_n, r_eff):
-        return 0.5 * contact.kt * delta_t ** 2
+    def energy(self, contact, history, delta_n, r_eff):
+        """0.5 k_t delta_t^2 per contact (history: name -> array)."""
+        return 0.5 * contact.kt * history["delta_t"] ** 2
 
     def lammps(self, contact, x_gammat):
         return ["tangential", "linear_history", contact.kt, x_gammat, contact.mu]
