@@ -28,18 +28,25 @@ from .errors import SceneError
 from .walls import Wall, wall_gap
 
 
+# k_n of a linear contact when the scene gives none
+KN_DEFAULT = 1.0e5
+
+
 @dataclass
 class Contact:
-    """The contact law's parameters ([contact] in a scene file).
+    """The contact law's parameters ([contact] in a scene file; docs/contact_laws.md).
 
-    kn: normal stiffness (force/length). Damping: one of restitution (0 < e <= 1), gamma_n (force
-    per velocity) or gamma_n_mass (1/time, gamma_n = gamma_n_mass m*: LAMMPS' convention); none of
-    them: an elastic contact. kt and mu: tangential spring and Coulomb friction (omit both for
-    frictionless grains: no tangential code is compiled); gamma_t or gamma_t_mass: tangential
-    dashpot. mu_roll (and k_roll, default kt r*^2): rolling resistance, compiled only if > 0.
+    normal: "hooke" (default: kn, the linear spring) or "hertz" (E Young's modulus, nu Poisson's
+    ratio instead of kn; with mu, a Mindlin tangential spring instead of kt). Damping: one of
+    restitution (0 < e <= 1), gamma_n (force per velocity) or gamma_n_mass (1/time, gamma_n =
+    gamma_n_mass m*: LAMMPS' convention); none of them: an elastic contact. kt and mu: tangential
+    spring and Coulomb friction (omit both for frictionless grains: no tangential code is
+    compiled); gamma_t or gamma_t_mass: tangential dashpot. mu_roll (and k_roll, default kt r*^2):
+    rolling resistance, compiled only if > 0. cohesion = "dmt" with surface_energy: an adhesive
+    force 4 pi surface_energy R* while touching.
     """
 
-    kn: float = 1.0e5
+    kn: float | None = None
     restitution: float | None = None
     gamma_n: float | None = None
     gamma_n_mass: float | None = None
@@ -49,10 +56,19 @@ class Contact:
     gamma_t_mass: float | None = None
     mu_roll: float = 0.0
     k_roll: float | None = None
+    normal: str = "hooke"
+    E: float | None = None
+    nu: float | None = None
+    cohesion: str | None = None
+    surface_energy: float | None = None
+
+    def __post_init__(self):
+        if self.kn is None and self.normal == "hooke":
+            self.kn = KN_DEFAULT
 
     @property
     def friction(self) -> bool:
-        return self.kt is not None
+        return self.kt is not None or self.mu is not None
 
     @property
     def rolling(self) -> bool:

@@ -57,21 +57,35 @@ class ContactLaw:
     @classmethod
     def for_contact(cls, contact) -> "ContactLaw":
         """The law a scene's [contact] table asks for (checked: a SceneError names the key)."""
-        return cls.from_names(getattr(contact, "normal", "hooke"),
-                              "linear_history" if contact.kt is not None else None,
-                              "sds" if contact.mu_roll else None,
-                              getattr(contact, "cohesion", None)).complete(contact)
+        normal = lookup("normal", contact.normal)
+        tangential = "linear_history" if contact.kt is not None else None
+        if tangential is None and contact.mu is not None:
+            tangential = normal.tangential_without_kt
+            if tangential is None:
+                raise SceneError("contact.mu needs a tangential spring; fix: give kt (e.g. kt = 2/7 kn), or drop mu")
+        return cls(normal(), None if tangential is None else lookup("tangential", tangential)(),
+                   RollingSpring() if contact.mu_roll else None,
+                   None if contact.cohesion is None else lookup("cohesion", contact.cohesion)()).complete(contact)
 
     def complete(self, contact) -> "ContactLaw":
         """Take the dashpots from the scene, check the scene's keys against the models (both
         ways: a model without its keys, keys without their model), then validate every value."""
-        if contact.kt is None and (contact.mu is not None or contact.gamma_t is not None or contact.gamma_t_mass is not None):
-            raise SceneError("contact.mu (or gamma_t) needs a tangential spring; fix: give kt (e.g. kt = 2/7 kn), or drop mu")
+        if not contact.friction and (contact.gamma_t is not None or contact.gamma_t_mass is not None):
+            raise SceneError("contact.gamma_t needs a tangential spring; fix: give kt and mu (or mu for normal = \"hertz\"), "
+                             "or drop gamma_t")
+        if contact.kt is not None and contact.mu is None:
+            raise SceneError("contact.kt is set but contact.mu is not; fix: give mu (e.g. mu = 0.5), or omit kt")
         if contact.k_roll is not None and not contact.mu_roll:
             raise SceneError("contact.k_roll is set but mu_roll is not; fix: give mu_roll > 0, or drop k_roll")
-        if (self.tangential is not None) != (contact.kt is not None):
+        if (self.tangential is not None) != contact.friction:
             raise SceneError("the contact law's tangential model and contact.kt disagree; fix: give kt and mu "
                              "with a tangential model, or neither")
+        if (self.cohesion is not None) != (contact.cohesion is not None):
+            raise SceneError("the contact law's cohesion model and contact.cohesion disagree; fix: name the cohesion "
+                             "model in the scene (e.g. cohesion = \"dmt\"), or drop it from the law")
+        if contact.surface_energy is not None and contact.cohesion is None:
+            raise SceneError(f"contact.surface_energy = {contact.surface_energy!r} needs a cohesion model; fix: "
+                             f"cohesion = \"dmt\", or drop surface_energy")
         if (self.rolling is not None) != bool(contact.mu_roll):
             raise SceneError("the contact law's rolling model and contact.mu_roll disagree; fix: give mu_roll > 0 "
                              "with a rolling model, or neither")
@@ -82,6 +96,12 @@ class ContactLaw:
             law.tangential_damping = dmp.tangential_dashpot(contact)
         for model in law.models():
             model.validate(contact)
+        if law.rolling is not None and contact.k_roll is None:
+            base = law.tangential if law.tangential is not None else law.normal
+            if getattr(base, "rolling_reference", None) is None:
+                raise SceneError(f"contact.mu_roll = {contact.mu_roll!r}: the default rolling stiffness k_t R*^2 needs a "
+                                 f"constant stiffness, and the {base.kind} model {base.name!r} has none; fix: give "
+                                 f"contact.k_roll (a moment per radian)")
         return law
 
     def models(self):
@@ -106,11 +126,10 @@ class ContactLaw:
                 self.history.append((model, name))
         if self.rolling is not None:
             # the default k_r = k_t r*^2 (k_n r*^2 when frictionless)
-            ref = self.tangential.slot.get("kt") if self.tangential is not None else self.normal.slot.get("kn")
-            if ref is None:
-                raise SceneError("contact.mu_roll: the default rolling stiffness k_t r*^2 needs a constant kt (or kn); "
-                                 "fix: give contact.k_roll")
-            self.rolling.default_slot = ref
+            model = self.tangential if self.tangential is not None else self.normal
+            # None: no constant stiffness to default from (complete() then required k_roll)
+            self.rolling.default_slot = model.slot.get(model.rolling_reference)
+            self.rolling.has_default = self.rolling.default_slot is not None
         self.history_models = [m for m in self.models() if m.history]
         self.has = {kind: getattr(self, kind) is not None for kind in ORDER}     # for ti.static branches
         self.first_slot, self.n_params = first_slot, k - first_slot

@@ -45,6 +45,8 @@ class SubModel:
     params: tuple = ()
     history: tuple = ()
     odd_history: tuple = ()     # history names whose sign flips when the pair (i, j) is read as (j, i)
+    rolling_reference = None    # the param whose value times R*^2 is the default rolling stiffness
+    tangential_without_kt = None    # normal models: the tangential model `mu` alone selects
 
     def __init__(self):
         self.slot = {}      # param name -> slot in the engine's parameter field (ContactLaw.bind)

@@ -7,9 +7,9 @@ A new model is a class (see model.py for what it declares) plus one line here, e
 from __future__ import annotations
 
 from ..errors import SceneError
-from .normal import LinearSpringDashpot
+from .normal import HertzSpringDashpot, LinearSpringDashpot
 from .rolling import RollingSpring
-from .tangential import CoulombSpring
+from .tangential import CoulombSpring, MindlinSpring
 
 MODELS: dict = {"normal": {}, "tangential": {}, "rolling": {}, "cohesion": {}}
 
@@ -33,5 +33,7 @@ def lookup(kind: str, name: str):
 
 
 register(LinearSpringDashpot)
+register(HertzSpringDashpot)
 register(CoulombSpring)
+register(MindlinSpring)
 register(RollingSpring)

@@ -33,6 +33,7 @@ class RollingSpring(SubModel):
         super().__init__()
         self.formula = self if formula is None else formula
         self.default_slot = None    # the stiffness k_r defaults from, times r*^2 (ContactLaw.bind)
+        self.has_default = False    # a scene without one must give k_roll (ContactLaw.complete)
 
     @ti.func
     def update(self, theta_r, dtheta, f_n, k_r, mu_roll, r_eff):
@@ -48,8 +49,9 @@ class RollingSpring(SubModel):
     @ti.func
     def k_r(self, prm: ti.template(), r_eff):
         k = prm[ti.static(self.slot["k_roll"])]
-        if k == K_ROLL_DEFAULT:
-            k = prm[ti.static(self.default_slot)] * r_eff * r_eff
+        if ti.static(self.has_default):
+            if k == K_ROLL_DEFAULT:
+                k = prm[ti.static(self.default_slot)] * r_eff * r_eff
         return k
 
     @ti.func

@@ -24,6 +24,7 @@ class CoulombSpring(SubModel):
     name = "linear_history"
     params = (Param("kt", lambda c: c.kt), Param("mu", lambda c: c.mu))
     history = ("delta_t",)
+    rolling_reference = "kt"      # the default rolling stiffness is k_t R*^2
 
     def __init__(self, formula=None):
         super().__init__()
@@ -95,5 +96,56 @@ class CoulombSpring(SubModel):
         """0.5 k_t delta_t^2 per contact (history: name -> array)."""
         return 0.5 * contact.kt * history["delta_t"] ** 2
 
-    def lammps(self, contact, x_gammat):
+    def lammps(self, contact, x_gammat, wall=False):
         return ["tangential", "linear_history", contact.kt, x_gammat, contact.mu]
+
+
+@ti.data_oriented
+class MindlinSpring(CoulombSpring):
+    """Mindlin's tangential stiffness k_t = 8 G* sqrt(R* delta) with Coulomb slip ("mindlin" in
+    LAMMPS terms, with its k_t given): the incremental spring of CoulombSpring whose stiffness
+    follows the overlap. G* = G / (2 (2 - nu)) between grains of one material, twice that against a
+    rigid wall (docs/contact_laws.md). The stiffness of the previous step is kept with the spring,
+    so that the energy the spring gains or loses as k_t changes is booked (the books close)."""
+
+    name = "mindlin"
+    params = (Param("g_star", lambda c: _g_star(c)), Param("mu", lambda c: c.mu))
+    history = ("delta_t", "k_t")
+    rolling_reference = None       # no constant k_t: k_roll must be given
+
+    @ti.func
+    def stiffness_at(self, prm: ti.template(), g):
+        g_star = prm[ti.static(self.slot["g_star"])] * (1.0 + g.wall)
+        return 8.0 * g_star * ti.sqrt(g.r_eff * ti.max(-g.delta_n, 0.0))
+
+    @ti.func
+    def stiffness_before(self, prm: ti.template(), h):
+        return h[ti.static(self.hslot["k_t"])]
+
+    @ti.func
+    def remember(self, h, kt):
+        h_new = h
+        h_new[ti.static(self.hslot["k_t"])] = kt
+        return h_new
+
+    def validate(self, contact):
+        if contact.kt is not None:
+            raise SceneError(f"contact.kt = {contact.kt!r}: with normal = \"hertz\" the tangential stiffness is "
+                             f"Mindlin's 8 G* sqrt(R* delta) from E and nu; fix: drop kt (or normal = \"hooke\")")
+        non_negative(contact.mu, "contact.mu", "e.g. mu = 0.5")
+
+    def stiffness(self, contact, r_eff, overlap, wall=False):
+        return 8.0 * _g_star(contact) * (2.0 if wall else 1.0) * (r_eff * overlap) ** 0.5
+
+    def energy(self, contact, history, delta_n, r_eff):
+        """0.5 k_t delta_t^2 with the stiffness of the last step."""
+        return 0.5 * history["k_t"] * history["delta_t"] ** 2
+
+    def lammps(self, contact, x_gammat, wall=False):
+        """An explicit k_t (LAMMPS multiplies it by the contact radius a = sqrt(R* delta))."""
+        return ["tangential", "mindlin", 8.0 * _g_star(contact) * (2.0 if wall else 1.0), x_gammat, contact.mu]
+
+
+def _g_star(contact):
+    from .normal import hertz_moduli
+    return hertz_moduli(contact)[1]

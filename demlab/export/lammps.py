@@ -93,7 +93,7 @@ def _word(w) -> str:
 def _law_numbers(contact, m_eff: float, r_eff: float) -> dict:
     """demlab's contact law at one contact class (reduced mass m_eff, radius r_eff): the values
     LAMMPS needs, in demlab's units (eta in force per velocity, k_r as a moment per radian)."""
-    from ..contact import CONSTANT, MASS, ContactLaw
+    from ..contact import CONSTANT, MASS, NONE, ContactLaw
     law = ContactLaw.for_contact(contact)
     dn_mode, dn_coef = law.damping.mode, law.damping.coefficient(contact)
     dt_mode, dt_coef = law.tangential_damping.mode, law.tangential_damping.coefficient(contact)
@@ -101,6 +101,10 @@ def _law_numbers(contact, m_eff: float, r_eff: float) -> dict:
     ks = law.stiffness(contact, r_eff, 0.0)
     eta_n = float(law.damping.gamma_host(contact, m_eff, ks["normal"]))
     eta_t = float(law.tangential_damping.gamma_host(contact, m_eff, ks["tangential"])) if law.tangential else 0.0
+    if law.normal.name != "hooke" and law.tangential_damping.mode != NONE:
+        raise SceneError(f"contact: a tangential dashpot (gamma_t) with normal = {law.normal.name!r} has no LAMMPS "
+                         f"equivalent (LAMMPS' tangential damping is x_gammat times the normal one, which varies with "
+                         f"the overlap here); fix: drop gamma_t / gamma_t_mass to export")
     # the same per unit reduced mass (1/time, LAMMPS' mass_velocity and gran/hooke), exact when given so
     nu_n = dn_coef if dn_mode == MASS else eta_n / m_eff
     nu_t = dt_coef if (dt_mode == MASS and contact.friction) else eta_t / m_eff
@@ -121,7 +125,8 @@ def _granular_args(contact, m_eff, r_eff, where):
     eta_written = v["nu_n"] if mass_mode else v["eta_n"]
     if law.cohesion is not None:
         law.cohesion.lammps(c, r_eff, m_eff)
-    words = [_word(w) for w in law.normal.lammps(c, eta_written)]
+    normal_words, damping = law.normal.lammps(c, eta_written, mass_mode, where == "grain-wall", law.damping)
+    words = [_word(w) for w in normal_words]
     if law.tangential is not None:
         if v["eta_n"] == 0.0 and v["eta_t"] > 0.0:
             raise SceneError(
@@ -129,12 +134,12 @@ def _granular_args(contact, m_eff, r_eff, where):
                 f"or gamma_n_mass) cannot be written in LAMMPS' pair_style granular, whose tangential damping is "
                 f"x_gammat * eta_n ({where}); fix: export with --pair hooke (gran/hooke/history), or give a normal "
                 f"damping")
-        words += [_word(w) for w in law.tangential.lammps(c, v["x_t"])]
+        words += [_word(w) for w in law.tangential.lammps(c, v["x_t"], where == "grain-wall")]
     else:
         words += ["tangential", "linear_nohistory", "0.0", "0.0"]
     if law.rolling is not None:
         words += [_word(w) for w in law.rolling.lammps(c, v["k_r"], r_eff)]
-    words += ["damping", "mass_velocity" if mass_mode else "velocity"]
+    words += ["damping", damping]
     return words
 
 
