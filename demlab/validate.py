@@ -81,13 +81,23 @@ def name(choices, fix="", objects=False):
     return Key("name", fix=fix or f"one of {', '.join(choices)}", choices=tuple(choices), optional=False, objects=objects)
 
 
+def text(fix, optional=True):
+    """Any string: a model name the contact registry resolves (it names the known ones)."""
+    return Key("text", fix=fix, optional=optional)
+
+
 def vector(fix, size=2, optional=True):
     return Key("vector", fix=fix, size=size, optional=optional)
 
 
 SCHEMA = {
     "contact": {
-        "kn": number("> 0", "e.g. kn = 1.0e5", optional=False),
+        "normal": text("e.g. normal = \"hooke\" (kn) or \"hertz\" (E, nu)", optional=False),
+        "kn": number("> 0", "e.g. kn = 1.0e5 (normal = \"hooke\")"),
+        "E": number("> 0", "Young's modulus, e.g. E = 1.0e7 (normal = \"hertz\")"),
+        "nu": number("(-1, 0.5)", "Poisson's ratio, e.g. nu = 0.3 (normal = \"hertz\")"),
+        "cohesion": text("e.g. cohesion = \"dmt\""),
+        "surface_energy": number("> 0", "the surface energy gamma (force/length), e.g. surface_energy = 0.1"),
         "restitution": number("(0, 1]", "e.g. restitution = 0.5"),
         "gamma_n": number(">= 0", "a dashpot in force per velocity, e.g. gamma_n = 10.0"),
         "gamma_n_mass": number(">= 0", "a rate (1/time), e.g. gamma_n_mass = 50.0"),
@@ -186,6 +196,10 @@ def check_value(field: str, v, key: Key):
                 getattr(v, "name", None), str):
             return v
         raise SceneError(f"{field} = {_fmt(v)} is {type(v).__name__}, not a name{fix}")
+    if key.kind == "text":
+        if not isinstance(v, str):
+            raise SceneError(f"{field} = {_fmt(v)} is {type(v).__name__}, not a name{fix}")
+        return v
     if key.kind == "vector":
         if isinstance(v, (str, bytes, dict)) or not hasattr(v, "__len__") or len(v) != key.size or \
                 not all(_is_real(c) for c in v):
