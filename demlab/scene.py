@@ -190,10 +190,26 @@ class Scene:
         self._validate_overlaps()
 
     def _validate_contact(self):
-        """What no single key can say (each key's type and range: validate.SCHEMA): each contact
-        sub-model checks its own keys and their combinations (demlab/contact/)."""
-        from .contact import ContactLaw
-        ContactLaw.for_contact(self.contact)
+        """What no single key can say (each key's type and range: validate.SCHEMA). What depends on
+        the models named (normal = "hertz" takes E and nu, unknown names, ...) is checked by the
+        contact law itself when a Simulation builds it, still before anything compiles
+        (demlab/contact/, ContactLaw.complete): that needs Taichi, and reading a scene does not."""
+        c = self.contact
+        given = [k for k in ("restitution", "gamma_n", "gamma_n_mass") if getattr(c, k) is not None]
+        if len(given) > 1:
+            raise SceneError(f"contact: {' and '.join(given)} both set the normal damping; fix: keep one of them")
+        if c.kt is not None and c.mu is None:
+            raise SceneError("contact.kt is set but contact.mu is not; fix: give mu (e.g. mu = 0.5), or omit kt")
+        if not c.friction and (c.gamma_t is not None or c.gamma_t_mass is not None):
+            raise SceneError("contact.gamma_t needs a tangential spring; fix: give kt and mu (mu alone for "
+                             "normal = \"hertz\"), or drop gamma_t")
+        if c.gamma_t is not None and c.gamma_t_mass is not None:
+            raise SceneError("contact: gamma_t and gamma_t_mass both set the tangential damping; fix: keep one")
+        if c.k_roll is not None and not c.mu_roll:
+            raise SceneError("contact.k_roll is set but mu_roll is not; fix: give mu_roll > 0, or drop k_roll")
+        if c.surface_energy is not None and c.cohesion is None:
+            raise SceneError(f"contact.surface_energy = {c.surface_energy!r} needs a cohesion model; fix: "
+                             f"cohesion = \"dmt\", or drop surface_energy")
 
     def _validate_run(self):
         u = self.run

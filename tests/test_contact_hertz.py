@@ -132,6 +132,7 @@ def test_critical_step_is_taken_at_the_overlap_the_impact_reaches():
 
 
 def test_scene_keys_and_model_names_are_checked():
+    """Unknown names list the known ones; each model's keys are its own."""
     with pytest.raises(SceneError, match=r"contact.normal = 'hretz'.*'hertz', 'hooke'"):
         Contact_scene(normal="hretz", E=E, nu=NU)
     with pytest.raises(SceneError, match="takes E and nu instead of kn"):
@@ -152,7 +153,10 @@ def test_scene_keys_and_model_names_are_checked():
 
 
 def Contact_scene(**contact):
-    return Scene(x=[[0.0, 0.0]], r=[R0], contact=Contact(**contact))
+    """A scene with this [contact], built as `demlab run` builds it: the keys of the models named
+    are checked when the law is built, before anything compiles."""
+    with Simulation(Scene(x=[[0.0, 0.0]], r=[R0], contact=Contact(**contact), run=Run(dt=1e-3))):
+        pass
 
 
 def test_energy_books_close_for_an_oblique_hertz_mindlin_impact():

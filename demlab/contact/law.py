@@ -70,22 +70,13 @@ class ContactLaw:
     def complete(self, contact) -> "ContactLaw":
         """Take the dashpots from the scene, check the scene's keys against the models (both
         ways: a model without its keys, keys without their model), then validate every value."""
-        if not contact.friction and (contact.gamma_t is not None or contact.gamma_t_mass is not None):
-            raise SceneError("contact.gamma_t needs a tangential spring; fix: give kt and mu (or mu for normal = \"hertz\"), "
-                             "or drop gamma_t")
-        if contact.kt is not None and contact.mu is None:
-            raise SceneError("contact.kt is set but contact.mu is not; fix: give mu (e.g. mu = 0.5), or omit kt")
-        if contact.k_roll is not None and not contact.mu_roll:
-            raise SceneError("contact.k_roll is set but mu_roll is not; fix: give mu_roll > 0, or drop k_roll")
+        # (the combinations of keys that do not depend on the models: Scene._validate_contact)
         if (self.tangential is not None) != contact.friction:
             raise SceneError("the contact law's tangential model and contact.kt disagree; fix: give kt and mu "
                              "with a tangential model, or neither")
         if (self.cohesion is not None) != (contact.cohesion is not None):
             raise SceneError("the contact law's cohesion model and contact.cohesion disagree; fix: name the cohesion "
                              "model in the scene (e.g. cohesion = \"dmt\"), or drop it from the law")
-        if contact.surface_energy is not None and contact.cohesion is None:
-            raise SceneError(f"contact.surface_energy = {contact.surface_energy!r} needs a cohesion model; fix: "
-                             f"cohesion = \"dmt\", or drop surface_energy")
         if (self.rolling is not None) != bool(contact.mu_roll):
             raise SceneError("the contact law's rolling model and contact.mu_roll disagree; fix: give mu_roll > 0 "
                              "with a rolling model, or neither")
