@@ -23,20 +23,33 @@ import numpy as np
 
 from .errors import SceneError
 
-FORMAT = 2
+FORMAT = 3          # 3: fingerprints leave out settings at their defaults
 FRAME_PREFIX = "frame_"
-# the run's length may change between the killed run and its resumption (to run longer)
-LENGTH_KEYS = ("steps", "duration")
+# the run's length may change between the killed run and its resumption (to run longer), and
+# allow_long with it; neither shapes the trajectory
+LENGTH_KEYS = ("steps", "duration", "allow_long")
 
 
 def fingerprint(scene) -> str:
     """sha256 of everything in the scene that shapes the trajectory: grains, contact, walls and
-    run settings, except the run's length (steps, duration)."""
-    from .scene import dumps_toml
+    run settings, except the run's length (steps, duration, allow_long). Settings left at their defaults are
+    left out, so that a key added to demlab later (with a default) does not orphan checkpoints."""
+    from dataclasses import asdict
+    from .scene import Contact, Run, dumps_toml
     d = scene.to_dict()
-    d["run"] = {k: v for k, v in d["run"].items() if k not in LENGTH_KEYS}
+    for table, defaults in (("run", asdict(Run())), ("contact", asdict(Contact()))):
+        d[table] = {k: v for k, v in d[table].items() if k not in LENGTH_KEYS and not _same(v, defaults.get(k, _NONE))}
     d.pop("name", None)
     return hashlib.sha256(dumps_toml(d).encode()).hexdigest()
+
+
+_NONE = object()
+
+
+def _same(a, b) -> bool:
+    if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)):
+        return list(a) == list(b)
+    return type(a) is type(b) and a == b
 
 
 def write(path, meta: dict, state: dict, frames: dict | None = None) -> str:

@@ -446,6 +446,12 @@ class Simulation:
         sim.import_state(d)
         sim.e0 = meta.get("e0")
         sim.wall_s = float(meta.get("wall_s") or 0.0)
+        if sim.mode == "serial":
+            # compile the step now (a launch of zero steps changes nothing), so that the run's
+            # wall_s and steps_per_s do not count it, as in an unbroken run (_prime does it there)
+            t = time.perf_counter()
+            sim.eng.advance(0)
+            sim._compile_s = time.perf_counter() - t
         return sim
 
     # ------------------------------------------------------------------ results

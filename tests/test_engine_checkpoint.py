@@ -133,8 +133,13 @@ def test_a_checkpoint_of_another_scene_or_a_damaged_one_is_refused(tmp_path):
     other = walled_scene(steps=10, seed=5)
     with pytest.raises(SceneError, match="another scene"):
         Simulation.from_checkpoint(path, other)
-    longer = walled_scene(steps=2000)          # only the run's length may change
+    longer = walled_scene(steps=2000)          # only the run's length (and allow_long) may change
+    longer.run.allow_long = True
     Simulation.from_checkpoint(path, longer).close()
+    stiffer = walled_scene(steps=10)
+    stiffer.contact.kn *= 1.0000001
+    with pytest.raises(SceneError, match="another scene"):
+        Simulation.from_checkpoint(path, stiffer)
     data = path.read_bytes()
     for name, content in (("truncated", data[:len(data) // 2]), ("garbage", b"not a zip at all"),
                           ("flipped", data[:200] + bytes([data[200] ^ 0xFF]) + data[201:])):
