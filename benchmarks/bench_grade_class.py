@@ -20,6 +20,13 @@ from demlab.grading import runner  # noqa: E402
 from demlab.grading.student import BEGIN  # noqa: E402
 
 
+def _cpu() -> float:
+    """CPU seconds of this process and of its finished children (grader processes, sandboxes)."""
+    import resource
+    me, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+
+
 def distinct(source: str, k: int) -> str:
     """The solution with `_student_mark = k` as the first line of every SOLUTION block."""
     out = []
@@ -49,8 +56,10 @@ def main():
             with open(os.path.join(d, "exercises.py"), "w") as f:
                 f.write(source if args.identical else distinct(source, k))
         t0 = time.perf_counter()
+        cpu0 = _cpu()
         infos, results = runner.grade_class(tmp, args.lesson, jobs=args.jobs)
         wall = time.perf_counter() - t0
+        cpu = _cpu() - cpu0
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     full = sum(1 for lr in results.values() if lr and lr.points == lr.max_points)
@@ -61,7 +70,12 @@ def main():
           f"code) graded in {wall:.0f} s with --jobs {args.jobs} ({full} at full marks): {per:.1f} s per student")
     print("  mean seconds per stage (inside one child): " + ", ".join(f"{k} {v:.1f}" for k, v in stage_s.items()))
     est = per * args.class_size
-    print(f"  a class of {args.class_size}: about {est / 60:.1f} min on this machine with --jobs {args.jobs}")
+    print(f"  a class of {args.class_size}: about {est / 60:.1f} min on this machine as loaded now (load average "
+          f"{os.getloadavg()[0]:.1f}) with --jobs {args.jobs}")
+    # CPU seconds do not depend on what else runs: on idle cores the class takes about CPU / cores
+    cores = min(args.jobs, os.cpu_count() or 1)
+    print(f"  CPU: {cpu:.0f} s in all, {cpu / args.grade:.1f} s per student: a class of {args.class_size} on "
+          f"{cores} idle cores about {cpu / args.grade * args.class_size / cores / 60:.1f} min")
 
 
 if __name__ == "__main__":

@@ -149,21 +149,26 @@ def check_engine_damped(ex, rng):
 
 def check_engine_rotation(ex, rng):
     r, g, mu, v0 = 0.5, 9.81, rng.uniform(0.2, 0.4), rng.uniform(1.5, 2.5)
-    t_roll = v0 / (3 * mu * g)           # sliding ends when v = -omega r
+    t_roll = v0 / (3 * mu * g)           # sliding ends when v = -omega r, at v = 2/3 v0
     dt = 1e-4
     every = max(1, int(0.1 * t_roll / dt))
-    rows = np.asarray(ex.probe("sliding_disk", r, g, mu, v0, dt, 8, every), float)
-    t, v, om = rows[:, 0], rows[:, 1], rows[:, 2]
+    rows = np.asarray(ex.probe("sliding_disk", r, g, mu, v0, dt, 25, every), float)
     if not np.all(np.isfinite(rows)):
         return Result(False, "the sliding disk's velocity or spin is not finite", float("nan"))
-    alpha = np.polyfit(t, om, 1)[0]
-    accel = np.polyfit(t, v, 1)[0]
+    t, v, om = rows[:, 0], rows[:, 1], rows[:, 2]
+    sliding = t < 0.8 * t_roll
+    alpha = np.polyfit(t[sliding], om[sliding], 1)[0]
+    accel = np.polyfit(t[sliding], v[sliding], 1)[0]
     return all_of(
         close(accel, -mu * g, rel=0.03, what="deceleration of a disk sliding on a floor", unit="m/s^2",
               hint="friction mu m g slows it: is the kick v += acc dt applied every step?"),
         close(alpha, -2 * mu * g / r, rel=0.03, what="its angular acceleration (friction spins it up)",
               unit="rad/s^2", hint="the friction torque turns the disk: does kick store alpha in e.al[i] and add "
-                                   "alpha dt to e.om[i], and does drift rotate by e.dth[i] = om dt?"))
+                                   "alpha dt to e.om[i], and does drift rotate by e.dth[i] = om dt?"),
+        close(v[-1], 2 * v0 / 3, rel=0.01, what=f"its speed once rolling, at t = {t[-1] / t_roll:.1f} t_roll",
+              unit="m/s", hint="once it rolls the contact point is at rest and the disk keeps 2/3 of v0; the "
+                               "tangential dashpot reads the spin estimate: is e.om_est[i] = om + alpha dt/2 set "
+                               "in drift, like v_est?"))
 
 
 STAGES = [

@@ -109,6 +109,14 @@ def check_contact_duration(ex, rng):
 
 def check_overlap(ex, rng):
     v, d, frac = rng.uniform(1.0, 3.0), 2 * R, rng.uniform(0.005, 0.02)
+    # first on a grain of another size (a mistake in how d enters is invisible at d = 1)
+    m2, d2 = rng.uniform(0.1, 3.0), rng.uniform(0.2, 0.6) if rng.random() < 0.5 else rng.uniform(1.5, 4.0)
+    r0 = close(ex.stiffness_for_overlap(v, m2, d2, frac), m2 * (v / (frac * d2)) ** 2, rel=1e-6,
+               what=f"stiffness_for_overlap(v={v:.4g}, m*={m2:.4g}, d={d2:.4g}, fraction={frac:.4g})",
+               hint="the overlap allowed is fraction * diameter, and the elastic energy at the deepest point "
+                    "equals the kinetic energy: kn delta_max^2 = m* v^2")
+    if not r0.ok:
+        return r0
     kn_ref = M * (v / (frac * d)) ** 2
     kn = ex.stiffness_for_overlap(v, M, d, frac)
     r1 = close(kn, kn_ref, rel=1e-6, what=f"stiffness_for_overlap(v={v:.4g}, m*={M:.4g}, d={d:g}, fraction={frac:.4g})",

@@ -25,18 +25,25 @@ def check_flow_rate(ex, rng):
     # discharged mass: the flow builds up from t0 over `ramp` (the arch breaks), runs steady, and
     # the last quarter leaves slowly (time constant tau) as the silo empties
     t = np.linspace(0.0, 40.0, 801)
-    t0, ramp, tau = 1.0, 0.5, 12.5
+    t0, ramp, tau = rng.uniform(2.0, 3.0), rng.uniform(2.0, 3.0), 12.5
     s = np.clip(t - t0, 0.0, None)
     m = np.where(s < ramp, rate * s ** 2 / (2 * ramp), rate * (s - ramp / 2))
     t_end = t0 + ramp / 2 + 0.75 * total / rate          # when the steady part has let 75% out
     m = np.where(t > t_end, 0.75 * total + 0.25 * total * (1 - np.exp(-(t - t_end) / tau)), m)
+    # a weighed record: a little noise, so that the fit is a fit (the range is what it must get right)
+    m = m + rng.normal(0.0, 1e-3 * total, len(m)) * (m > 0)
     got = _finite(ex.flow_rate(t, m), "flow_rate")
-    res = close(got, rate, rel=0.02, what="steady discharge rate",
+    res = close(got, rate, rel=0.005, what="steady discharge rate",
                 hint=("the mean rate over the whole record includes the start and the emptying tail: fit only "
                       "between lo and hi of the final mass" if abs(got - m[-1] / t[-1]) < 0.05 * rate else
                       "a least-squares line through the records between lo and hi of the final mass"))
     if not res.ok:
         return res
+    # exactly three records in range is enough; fewer is refused
+    three = ex.flow_rate([0.0, 1.0, 2.0, 3.0, 4.0], [0.0, 2.0, 3.0, 4.0, 10.0])
+    if not (isinstance(three, (int, float)) and abs(three - 1.0) < 1e-9):
+        return Result(False, f"flow_rate([0, 1, 2, 3, 4], [0, 2, 3, 4, 10]): three records (2, 3, 4) lie between 10% "
+                             f"and 60% of the final mass, slope 1; got {three!r}")
     try:
         ex.flow_rate([0.0, 1.0, 2.0], [0.0, 0.0, 5.0])
     except ValueError:
@@ -78,6 +85,12 @@ def check_strong(ex, rng):
         if abs(b - load) > 0.005:
             return Result(False, f"{name} forces: the strong contacts carry {b:.3f} of the load, expected "
                                  f"{load:.3f}: the sum of their forces over the sum of all forces")
+    # a force exactly at the mean is not above it
+    k = rng.uniform(1.0, 10.0)
+    out = ex.strong_network(np.array([0.0, k, 2 * k]))
+    if not (isinstance(out, tuple) and len(out) == 2 and abs(out[0] - 1 / 3) < 1e-9 and abs(out[1] - 2 / 3) < 1e-9):
+        return Result(False, f"forces (0, {k:.3g}, {2 * k:.3g}) of mean {k:.3g}: only the third exceeds the mean, so "
+                             f"(1/3, 2/3) expected; got {out!r}: strong means strictly above the mean")
     return Result(True, "exponential forces: 1/e of the contacts carry 2/e of the load, as expected")
 
 
@@ -101,15 +114,17 @@ def _heap(angle_deg, seed):
 def check_repose(ex, rng):
     for angle in (rng.uniform(20.0, 25.0), rng.uniform(30.0, 35.0)):
         x, r, apex = _heap(angle, seed=int(rng.integers(1 << 30)))
-        # the left flank between 10% and 80% of the way from the foot to the apex
+        # the left flank between 10% and 80% of the way from the foot to the apex, then the right one
         got = _finite(ex.repose_angle(x, r, 0.1 * apex, 0.8 * apex, bin_width=1.0), "repose_angle")
+        if abs(got - angle) <= 1.5:
+            got = _finite(ex.repose_angle(x, r, 1.2 * apex, 1.9 * apex, bin_width=1.0), "repose_angle (right flank)")
         if abs(got - angle) > 1.5:
             inside = (x[:, 0] >= 0.1 * apex) & (x[:, 0] < 0.8 * apex)
             slope_all = np.polyfit(x[inside, 0], x[inside, 1], 1)[0]
             hint = ("it looks like a fit through every grain of the flank: keep only the highest point of each bin"
                     if abs(got - math.degrees(math.atan(abs(slope_all)))) < 1.0 else
                     "atan of the slope of the line through the surface points, in degrees")
-            return Result(False, f"a heap built at {angle:.2f} degrees: you measured {got:.2f}: {hint}")
+            return Result(False, f"a heap built at {angle:.2f} degrees: you measured {got:.2f} on a flank: {hint}")
     return Result(True, f"two heaps (about 22 and 33 degrees) measured to within 1.5 degrees (last: {got:.2f}, "
                         f"built at {angle:.2f})")
 
