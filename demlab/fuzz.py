@@ -59,6 +59,8 @@ def valid_value(key, rnd: random.Random):
         return rnd.choice(key.choices)
     if key.kind == "bool":
         return rnd.choice([True, False])
+    if key.kind == "text":
+        return rnd.choice(["hooke", "hertz", "dmt"])     # model names a registry resolves (or refuses)
     if key.kind == "vector":
         return [rnd.uniform(-2, 2) for _ in range(key.size)]
     low = 1 if key.range.startswith(">= 1") else 0

@@ -107,7 +107,6 @@ def test_bad_walls():
 # ------------------------------------------------------------------ contact and run
 @pytest.mark.parametrize("contact,words", [
     (Contact(kt=1e4), ["contact.kt", "contact.mu"]),                       # kt without mu
-    (Contact(mu=0.5), ["contact.mu", "kt"]),                               # mu without kt
     (Contact(kn=0.0), ["contact.kn"]),
     (Contact(kn=-1.0), ["contact.kn"]),
     (Contact(restitution=0.5, gamma_n=1.0), ["restitution", "gamma_n"]),
@@ -237,6 +236,14 @@ def test_bad_simulation_arguments():
         Simulation(s, integrator="rk4")
     with pytest.raises(SceneError, match="broadphase"):
         Simulation(s, broadphase="octree")
+
+
+def test_mu_without_kt_is_refused_when_the_law_is_built():
+    """Hertz-Mindlin takes mu alone, so the scene accepts it; a Hooke law refuses it before compiling."""
+    from demlab.contact import ContactLaw
+    scene = Scene(x=X2, r=R2, contact=Contact(mu=0.5))
+    with pytest.raises(SceneError, match="contact.mu.*kt"):
+        ContactLaw.for_contact(scene.contact)
 
 
 # ------------------------------------------------------------------ types, limits, files (issue 15)
