@@ -40,7 +40,7 @@ _SYMBOL = {ast.Add: "+", ast.Sub: "-", ast.Mult: "*", ast.Div: "/", ast.Pow: "**
 
 @dataclass(frozen=True)
 class Mutant:
-    ident: str          # function:line:col:what (stable while the solution is not edited)
+    ident: str          # function:+line:col:what, the line counted from the function's def
     line: int
     description: str
     source: str         # the whole mutated exercises.py
@@ -59,10 +59,11 @@ def solution_blocks(text: str) -> list[tuple[int, int]]:
 
 
 def _enclosing(tree, line):
-    best = "module"
+    """(name, first line) of the innermost function holding `line`."""
+    best = ("module", 1)
     for node in ast.walk(tree):
         if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)) and node.lineno <= line <= node.end_lineno:
-            best = node.name
+            best = (node.name, node.lineno)
     return best
 
 
@@ -137,7 +138,9 @@ def mutants(text: str) -> list[Mutant]:
         edits = list(_edits(node)) if isinstance(node, ast.expr) else list(_statement_edits(node))
         for what, new in edits:
             source = _replace(text, starts, node, new)
-            ident = f"{_enclosing(tree, node.lineno)}:{node.lineno}:{node.col_offset}:{what}"
+            # lines counted from the function's `def`: an id survives edits elsewhere in the file
+            name, first = _enclosing(tree, node.lineno)
+            ident = f"{name}:+{node.lineno - first}:{node.col_offset}:{what}"
             try:
                 compile(source, "<mutant>", "exec", dont_inherit=True)
             except SyntaxError:

@@ -119,6 +119,13 @@ def _run(ex, x, v, r, m, gamma, L, dt, steps, every):
         if not np.all(np.isfinite(np.asarray(out[key], float))):
             raise AssertionError(f"run_box: {key!r} holds NaN or inf: the run blew up (time step too large "
                                  f"for your scheme?)")
+    # the records: every `every` steps from the start, and the last step
+    steps_kept = sorted(set(range(0, steps + 1, every)) | {steps})
+    t = np.asarray(out["t"], float).reshape(-1)
+    if t.shape != (len(steps_kept),) or not np.allclose(t, dt * np.array(steps_kept), rtol=1e-9, atol=1e-12):
+        raise AssertionError(f"run_box(steps={steps}, every={every}) recorded at t = {t[:4].round(6).tolist()}..., "
+                             f"{len(t)} records; expected {len(steps_kept)} records at k dt for k = 0, {every}, "
+                             f"{2 * every}, ... and the last step")
     return out
 
 
