@@ -105,3 +105,12 @@ def test_equivalent_file_must_give_reasons_and_name_real_mutants(lesson):
     (lesson / mutants.EQUIVALENT_FILE).write_text("kick:99:0:+ -> -  # gone\n")
     with pytest.raises(SceneError, match="do not exist"):
         mutants.campaign(str(lesson))
+
+
+@pytest.mark.slow
+def test_a_sample_of_lesson_3_mutants_is_caught():
+    """The per-lesson figure on a sample: every non-equivalent mutant of the sample loses a stage."""
+    results = mutants.campaign(os.path.join(ROOT, "solutions", "03_stability"), sample=6, seed=2,
+                               include_wrong=False)
+    caught, n, rate = mutants.catch_rate(results)
+    assert n >= 5 and rate == 1.0, [(r.ident, r.caught) for r in results]

@@ -73,6 +73,7 @@ def check_coordination(ex, rng):
     # grain n0 + 1 of the chain also leans on a wall twice: with its 2 grain contacts it has 4
     walls = np.zeros(n, int)
     walls[n0 + 1] = 2
+    walls[n0 + 3] = 3       # and grain n0 + 3 of the loose pair leans on three walls: it bears load alone
     keep = np.asarray(ex.load_bearing(allp, n, walls), bool)
     ref = _backbone(allp, n, fixed_contacts=walls)
     if keep.shape != (n,):
