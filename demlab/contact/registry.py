@@ -7,6 +7,7 @@ A new model is a class (see model.py for what it declares) plus one line here, e
 from __future__ import annotations
 
 from ..errors import SceneError
+from .cohesion import DMTCohesion
 from .normal import HertzSpringDashpot, LinearSpringDashpot
 from .rolling import RollingSpring
 from .tangential import CoulombSpring, MindlinSpring
@@ -37,3 +38,4 @@ register(HertzSpringDashpot)
 register(CoulombSpring)
 register(MindlinSpring)
 register(RollingSpring)
+register(DMTCohesion)

@@ -123,9 +123,9 @@ def _granular_args(contact, m_eff, r_eff, where):
     law = v["law"]
     mass_mode = v["dn_mode"] == MASS
     eta_written = v["nu_n"] if mass_mode else v["eta_n"]
-    if law.cohesion is not None:
-        law.cohesion.lammps(c, r_eff, m_eff)
     normal_words, damping = law.normal.lammps(c, eta_written, mass_mode, where == "grain-wall", law.damping)
+    if law.cohesion is not None:
+        normal_words = law.cohesion.lammps(c, normal_words)
     words = [_word(w) for w in normal_words]
     if law.tangential is not None:
         if v["eta_n"] == 0.0 and v["eta_t"] > 0.0:
