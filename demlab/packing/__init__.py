@@ -60,10 +60,21 @@ def pack(method: str, n=None, radius=None, box=None, seed: int = 0, fraction=Non
     if not isinstance(method, str) or method not in PACKERS:
         raise SceneError(f"packing.method: {method!r} is unknown; fix: use one of {', '.join(PACKERS)}")
     packer = PACKERS[method]
+    if isinstance(box, (list, tuple)) and all(validate._is_real(c) for c in box) and \
+            not all(abs(c) <= validate.MAX_MAGNITUDE for c in box):
+        raise SceneError(f"packing.box = {box!r}: coordinates must be finite and below {validate.MAX_MAGNITUDE:g}; "
+                         f"fix: e.g. box = [0.0, 0.0, 10.0, 10.0]")
     req = _request(method, n, radius, box, seed, fraction, saturate, container)
     _check_options(method, packer, options)
+    # sizes the arithmetic can hold: a radius so small next to the container that its area
+    # underflows, or that 1e14 of them would fill it, is a unit mistake
+    area = req.container.area
+    if not (math.isfinite(area) and area > 0 and req.dist.mean_area > 0 and req.dist.rmin > 1e-7 * math.sqrt(area)):
+        raise SceneError(f"packing.radius: grains of radius {req.dist.rmin:.3g} in a container of area {area:.3g} (side "
+                         f"about {math.sqrt(area) if area >= 0 else area:.3g}) are out of scale (below 1e-7 of its side); "
+                         f"fix: check the units of radius and box")
     # grains asked for, or (packers that fill) as many as the container holds at most
-    expected = req.target_n() or req.container.area / req.dist.mean_area
+    expected = req.target_n() or area / req.dist.mean_area
     validate.grain_count(int(min(expected, 1e18)), "packing.n" if n is not None else "packing", force=_force)
     t0 = time.perf_counter()
     x, r, extra = packer(req, **options)
