@@ -213,3 +213,26 @@ def test_hertz_agrees_with_lammps_hertz_material(tmp_path, kind):
         assert row["ok"], row
         if row["expected"] is not None:
             assert row["demlab"] == pytest.approx(row["expected"], rel=0.01)
+
+
+@pytest.mark.skipif(L.lammps_available() is None, reason="LAMMPS (lmp) is not installed: apt-get install -y lammps")
+@pytest.mark.parametrize("wall", [False, True], ids=["pair", "wall"])
+def test_hertz_stiffness_agrees_with_lammps_mid_impact(tmp_path, wall):
+    """Restitution does not depend on E; the velocity a quarter of the way into an elastic impact
+    does (E* enters it as E*^(2/5)): the same E* in both codes, grain-grain and grain-wall."""
+    v, gap = 1.0, 1e-3
+    e_star, m_eff, r_eff = (E_WALL, M, R0) if wall else (E_PAIR, M / 2, R0 / 2)
+    if wall:
+        x, vel, walls, direction = [[4.0, R0 + gap]], [[0.0, -v]], [Wall.line((0.0, 0.0), (0.0, 1.0))], [0.0, 1.0]
+    else:
+        x, vel, walls, direction = [[4.0, 2.0], [5.0 + gap, 2.0]], [[0.5, 0.0], [-0.5, 0.0]], [], [1.0, 0.0]
+    duration = gap / v + 0.25 * contact_time(m_eff, r_eff, e_star, v)
+    scene = Scene(x=x, r=[R0] * len(x), v=vel, contact=Contact(normal="hertz", E=E, nu=NU), walls=walls,
+                  run=Run(dt_factor=0.005, duration=duration, output_every=10 ** 6), name="hertz_mid")
+    checks = [dict(name="velocity mid-impact", kind="velocity", direction=direction, tol=0.01)]
+    L.export_lammps(scene, str(tmp_path), checks=checks)
+    res = L.compare(str(tmp_path), verbose=False)
+    (row,) = [r for r in res["rows"] if r["quantity"] == "velocity mid-impact"]
+    assert row["ok"], row
+    # and it is mid-impact: slowed, not yet turned back
+    assert 0.05 * v < abs(row["demlab"]) < 0.95 * (v if wall else v / 2)

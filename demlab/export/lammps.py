@@ -123,7 +123,8 @@ def _granular_args(contact, m_eff, r_eff, where):
     law = v["law"]
     mass_mode = v["dn_mode"] == MASS
     eta_written = v["nu_n"] if mass_mode else v["eta_n"]
-    normal_words, damping = law.normal.lammps(c, eta_written, mass_mode, where == "grain-wall", law.damping)
+    wall = where == "grain-wall" or where.startswith("walls[")      # a grain-wall contact class
+    normal_words, damping = law.normal.lammps(c, eta_written, mass_mode, wall, law.damping)
     if law.cohesion is not None:
         normal_words = law.cohesion.lammps(c, normal_words)
     words = [_word(w) for w in normal_words]
@@ -134,7 +135,7 @@ def _granular_args(contact, m_eff, r_eff, where):
                 f"or gamma_n_mass) cannot be written in LAMMPS' pair_style granular, whose tangential damping is "
                 f"x_gammat * eta_n ({where}); fix: export with --pair hooke (gran/hooke/history), or give a normal "
                 f"damping")
-        words += [_word(w) for w in law.tangential.lammps(c, v["x_t"], where == "grain-wall")]
+        words += [_word(w) for w in law.tangential.lammps(c, v["x_t"], wall)]
     else:
         words += ["tangential", "linear_nohistory", "0.0", "0.0"]
     if law.rolling is not None:
