@@ -29,7 +29,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import EllipseCollection, LineCollection
 from matplotlib.colors import ListedColormap, Normalize
 from matplotlib.figure import Figure
-from matplotlib.patches import Polygon
+from matplotlib.patches import Circle, Polygon
 from PIL import GifImagePlugin, Image
 
 from .errors import SceneError
@@ -115,14 +115,17 @@ def _view(bounds) -> tuple[float, float, float, float]:
 
 
 def auto_bounds(x: np.ndarray, r: np.ndarray, walls: Sequence[Wall] = (), pad: float = 0.05):
-    """A view (xmin, ymin, xmax, ymax) holding every grain, segment and line-wall point.
+    """A view (xmin, ymin, xmax, ymax) holding every grain, segment, circle and line-wall point.
 
     x (n, 2), r (n,); pad is the margin as a fraction of the larger side, so the solid side
     of a wall lying on the edge of the packing still shows.
     """
     pts = [x - r[:, None], x + r[:, None]]
     for w in walls:
-        pts.append(np.array([w.a, w.b] if w.kind == "segment" else [w.point]))
+        if w.kind == "circle":
+            pts.append(np.array([w.center - w.radius, w.center + w.radius]))
+        else:
+            pts.append(np.array([w.a, w.b] if w.kind == "segment" else [w.point]))
     allp = np.concatenate(pts) if pts else np.zeros((0, 2))
     if allp.size == 0:
         return (0.0, 0.0, 1.0, 1.0)
@@ -349,6 +352,10 @@ def _draw_walls(ax, walls: Iterable[Wall], view) -> None:
         if w.kind == "segment":
             ax.plot([w.a[0], w.b[0]], [w.a[1], w.b[1]], color=WALL_COLOUR, lw=2.0,
                     solid_capstyle="round", zorder=3)
+            continue
+        if w.kind == "circle":   # a drum: its rim; an obstacle: a solid disk
+            ax.add_patch(Circle(tuple(w.center), w.radius, facecolor="none" if w.inside else WALL_FILL,
+                                edgecolor=WALL_COLOUR, lw=2.0, zorder=3 if w.inside else 0))
             continue
         solid, ends = clip_half_plane(view, w.point, w.normal)
         if len(solid) >= 3:

@@ -353,19 +353,9 @@ def run_packer(req: dict, force: bool = False):
 
 def wall_from_dict(w: dict, k: int) -> Wall:
     if not isinstance(w, dict):
-        raise SceneError(f"walls[{k}] must be a table with point+normal or a+b")
+        raise SceneError(f"walls[{k}] must be a table with point + normal, a + b, or center + radius")
     check.table("walls", w, prefix=f"walls[{k}].")
-    vel = w.get("velocity", (0.0, 0.0))
-    try:
-        if "point" in w or "normal" in w:
-            if not ("point" in w and "normal" in w) or "a" in w or "b" in w:
-                raise SceneError(f"walls[{k}]: a line needs point and normal (and no a, b)")
-            return Wall.line(w["point"], w["normal"], vel)
-        if "a" in w and "b" in w:
-            return Wall.segment(w["a"], w["b"], vel)
-    except SceneError as exc:
-        raise SceneError(f"walls[{k}]: {exc}") from None
-    raise SceneError(f"walls[{k}]: give point + normal (an infinite line) or a + b (a segment)")
+    return Wall.from_dict(w, f"walls[{k}]")
 
 
 def read_csv(path) -> np.ndarray:

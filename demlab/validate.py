@@ -9,7 +9,8 @@ in the dataclass or reader that stores it (tests/test_validate.py checks the two
 
 Kinds: "number" (a finite real, never a bool or a string), "integer" (a whole number; 1e3 is
 accepted, inf and 2.5 are not), "bool", "name" (one of `choices`; with `objects`, a Python object
-with a `name` may stand in, e.g. a student's integrator), "vector" (`size` finite numbers).
+with a `name` may stand in, e.g. a student's integrator), "vector" (`size` finite numbers),
+"table" (an inline table, whose keys its reader checks).
 Ranges: "> 0", ">= 0", ">= 1", "(0, 1]", "(0, 1)".
 """
 from __future__ import annotations
@@ -133,6 +134,17 @@ SCHEMA = {
         "a": vector("e.g. a = [0.0, 10.0]"),
         "b": vector("e.g. b = [4.0, 6.0]"),
         "velocity": vector("e.g. velocity = [1.0, 0.0]"),
+        "center": vector("e.g. center = [0.0, 0.0]"),
+        "radius": number("> 0", "e.g. radius = 10.0"),
+        "inside": flag("true (grains inside: a drum) or false (an obstacle)"),
+        "angular_velocity": number("", "rad/time, counter-clockwise positive, e.g. angular_velocity = 0.3"),
+        "pivot": vector("e.g. pivot = [0.0, 0.0] (default: the circle's centre, the segment's midpoint)"),
+        "oscillation": Key("table", fix="e.g. oscillation = {amplitude = [0.0, 0.01], frequency = 5.0}"),
+    },
+    "domain": {
+        "periodic_x": vector("e.g. periodic_x = [0.0, 20.0] (low, high)"),
+        "periodic_y": vector("e.g. periodic_y = [0.0, 20.0] (low, high)"),
+        "shear_rate": number("", "1/time (Lees-Edwards; not in this version)"),
     },
 }
 
@@ -206,6 +218,10 @@ def check_value(field: str, v, key: Key):
             raise SceneError(f"{field} = {_fmt(v)} must be {key.size} numbers{fix}")
         if not all(abs(c) <= MAX_MAGNITUDE for c in v):      # False for NaN too
             raise SceneError(f"{field} = {_fmt(v)} must be {key.size} finite numbers below {MAX_MAGNITUDE:g}{fix}")
+        return v
+    if key.kind == "table":      # an inline table: its own keys are checked by its reader
+        if not isinstance(v, dict):
+            raise SceneError(f"{field} = {_fmt(v)} must be a table {{key = value, ...}}{fix}")
         return v
     raise AssertionError(key.kind)
 

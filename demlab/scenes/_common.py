@@ -63,15 +63,8 @@ def positive(value, name: str, fix: str) -> float:
 
 
 def walls_at(walls, t: float) -> list[Wall]:
-    """The walls where they are at time t (a moving wall's geometry is translated by v t)."""
-    out = []
-    for w in walls:
-        s = w.velocity * t
-        if w.kind == "line":
-            out.append(Wall.line(w.point + s, w.normal, w.velocity))
-        else:
-            out.append(Wall.segment(w.a + s, w.b + s, w.velocity))
-    return out
+    """The walls where their prescribed motion puts them at time t (Wall.at)."""
+    return [w.at(t) for w in walls]
 
 
 # --------------------------------------------------------------------------------------------
