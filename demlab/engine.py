@@ -19,6 +19,7 @@ host-side rebuild) and leave a state from which the host resumes.
 """
 
 import enum
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,6 +28,7 @@ import taichi as ti
 from .contact import ContactLaw
 from .contact.geometry import contact_geometry, geometry_type, wall_gap
 from . import history, neighbors
+from .walls import SEGMENT
 
 
 class Halt(enum.IntEnum):
@@ -70,6 +72,7 @@ class Real(enum.IntEnum):
     """Slots of the f64 status field sf."""
     DT = 0           # the time step
     HVAL = 1         # the value measured at the first fault
+    TIME = 2         # the time the walls' prescribed motion is at (turning or oscillating walls)
 
 
 class Slot(enum.IntEnum):
@@ -104,6 +107,7 @@ class Config:
     gravity: bool
     precision: str = "f64"
     energy: bool = True     # dissipation and wall-work bookkeeping
+    wall_motion: bool = False   # a wall turns or oscillates: poses evaluated in the step (walls.py)
 
     @property
     def friction(self):
@@ -116,12 +120,15 @@ class Config:
     def key(self):
         return (self.law.key(), type(self.integrator), id(type(self.integrator)),
                 getattr(self.integrator, "cache_key", None), type(self.broadphase),
-                getattr(self.broadphase, "cache_key", None), self.walls, self.gravity, self.precision, self.energy)
+                getattr(self.broadphase, "cache_key", None), self.walls, self.gravity, self.precision, self.energy,
+                self.wall_motion)
 
     def physics(self):
         out = self.law.physics()
         if self.walls:
             out.append("walls")
+        if self.wall_motion:
+            out.append("wall_motion")
         if self.gravity:
             out.append("gravity")
         return out
@@ -132,7 +139,7 @@ class Engine:
     # the slots as attributes, for the modules whose @ti.func receive the engine (e.st[e.N])
     N, NW, NV, STEP, LAST, STAGE, HALT, G1, G2, NPAIRS, NEED, NBUILD, OVF, NFAULT, FORCE, MOVED, PRIME = \
         (int(s) for s in Status)
-    DT, HVAL = (int(s) for s in Real)
+    DT, HVAL, TIME = (int(s) for s in Real)
     GX, GY, SKIN, TUNNELF, OVERLAPF, H, START = (int(s) for s in Slot)
     H_OVERFLOW, H_FAR = OVERFLOW, FAR
 
@@ -166,6 +173,13 @@ class Engine:
             self.wall_kind = ti.field(ti.i32)
             self.wall_p, self.wall_q, self.wall_v, self.wall_ref = vec(), vec(), vec(), vec()
             fb.dense(ti.i, W).place(self.wall_kind, self.wall_p, self.wall_q, self.wall_v, self.wall_ref)
+            if cfg.wall_motion:
+                # the pose at time t: pivot (moved by v) + A sin(2 pi f t), turned by omega t;
+                # p0, q0 are the wall's points as offsets from the pivot at t = 0 (walls.py)
+                self.wall_piv, self.wall_p0, self.wall_q0, self.wall_amp = vec(), vec(), vec(), vec()
+                self.wall_freq, self.wall_omega, self.wall_arm, self.wall_aref = sca(), sca(), sca(), sca()
+                fb.dense(ti.i, W).place(self.wall_piv, self.wall_p0, self.wall_q0, self.wall_amp,
+                                        self.wall_freq, self.wall_omega, self.wall_arm, self.wall_aref)
             self.wnear = ti.field(ti.i32)      # grain i may touch a wall before the next rebuild
             fb.dense(ti.i, N).place(self.wnear)
             self.wfn, self.wft = sca(), sca()
@@ -314,13 +328,51 @@ class Engine:
         a few walls: a serial loop inside the decision task, not a parallel task of its own."""
         dt = ti.cast(self.sf[Engine.DT], self.fp)
         half_skin = 0.5 * self.prm[Engine.SKIN]
+        if ti.static(self.cfg.wall_motion):
+            self.sf[Engine.TIME] += self.sf[Engine.DT]
         for w in range(self.st[Engine.NW]):
-            self.wall_p[w] += self.wall_v[w] * dt
-            if self.wall_kind[w] == 1:
-                self.wall_q[w] += self.wall_v[w] * dt
-            d = self.wall_p[w] - self.wall_ref[w]
-            if d.dot(d) > half_skin * half_skin:
-                self.st[Engine.MOVED] = 1
+            if ti.static(self.cfg.wall_motion):
+                self.wall_piv[w] += self.wall_v[w] * dt
+                anchor = self.wall_anchor(w)
+                angle = self.wall_angle(w)
+                c, s = ti.cos(angle), ti.sin(angle)
+                p0, q0 = self.wall_p0[w], self.wall_q0[w]
+                self.wall_p[w] = anchor + ti.Vector([c * p0[0] - s * p0[1], s * p0[0] + c * p0[1]])
+                if self.wall_kind[w] == SEGMENT:
+                    self.wall_q[w] = anchor + ti.Vector([c * q0[0] - s * q0[1], s * q0[0] + c * q0[1]])
+                # no wall point has moved more than this since the last rebuild
+                moved = (anchor - self.wall_ref[w]).norm() + ti.abs(angle - self.wall_aref[w]) * self.wall_arm[w]
+                if moved > half_skin:
+                    self.st[Engine.MOVED] = 1
+            else:
+                self.wall_p[w] += self.wall_v[w] * dt
+                if self.wall_kind[w] == SEGMENT:
+                    self.wall_q[w] += self.wall_v[w] * dt
+                d = self.wall_p[w] - self.wall_ref[w]
+                if d.dot(d) > half_skin * half_skin:
+                    self.st[Engine.MOVED] = 1
+
+    @ti.func
+    def wall_anchor(self, w):
+        """Where wall w's pivot is now: moved by its velocity, plus A sin(2 pi f t) (wall_motion)."""
+        t = ti.cast(self.sf[Engine.TIME], self.fp)
+        return self.wall_piv[w] + self.wall_amp[w] * ti.sin(2.0 * math.pi * self.wall_freq[w] * t)
+
+    @ti.func
+    def wall_angle(self, w):
+        """How far wall w has turned since t = 0 (radians, counter-clockwise)."""
+        return self.wall_omega[w] * ti.cast(self.sf[Engine.TIME], self.fp)
+
+    @ti.func
+    def wall_velocity(self, w, point):
+        """Velocity of wall w's material point now at `point`: v + 2 pi f A cos(2 pi f t) + omega z x arm."""
+        vw = self.wall_v[w]
+        if ti.static(self.cfg.wall_motion):
+            t = ti.cast(self.sf[Engine.TIME], self.fp)
+            omega_f = 2.0 * math.pi * self.wall_freq[w]
+            arm = point - self.wall_anchor(w)
+            vw += omega_f * self.wall_amp[w] * ti.cos(omega_f * t) + self.wall_omega[w] * ti.Vector([-arm[1], arm[0]])
+        return vw
 
     @ti.func
     def end_step(self):
@@ -409,13 +461,16 @@ class Engine:
         f = ti.Vector([0.0, 0.0])
         tq, diss, work = 0.0, 0.0, 0.0
         dt = ti.cast(self.sf[Engine.DT], self.fp)
-        vw = self.wall_v[w]
         ri = self.r[i]
         dn, n = self.wall_gap(i, w)
+        vw = self.wall_velocity(w, self.x[i] + (ri + dn) * n)     # at the contact point
         k = i * self.W + w
         if dn < 0.0:
+            turn = self.dth[i]          # the grain's turn relative to the wall (rolling)
+            if ti.static(self.cfg.wall_motion):
+                turn -= self.wall_omega[w] * dt
             g = contact_geometry(self.Geometry, n, dn, self.v_est[i] - vw, self.om_est[i] * ri,
-                                 self.dx[i] - vw * dt, self.dth[i] * ri, self.dth[i], ri, self.m[i], dt, 1)
+                                 self.dx[i] - vw * dt, self.dth[i] * ri, turn, ri, self.m[i], dt, 1)
             fn, ft, mr, h, diss = self.law.evaluate(self.prm, g, self.load(self.wall_hist, k))
             f = -fn * n + ft * g.t
             tq = ri * ft + mr

@@ -118,4 +118,8 @@ def finish(e: ti.template()):
         e.st[e.FORCE] = 0
         if ti.static(e.cfg.walls):
             for w in range(e.st[e.NW]):
-                e.wall_ref[w] = e.wall_p[w]
+                if ti.static(e.cfg.wall_motion):      # the pose this list was built for
+                    e.wall_ref[w] = e.wall_anchor(w)
+                    e.wall_aref[w] = e.wall_angle(w)
+                else:
+                    e.wall_ref[w] = e.wall_p[w]

@@ -480,6 +480,8 @@ def dumps_toml(d: dict) -> str:
             return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
         if isinstance(v, (list, tuple, np.ndarray)):
             return "[" + ", ".join(val(x) for x in v) + "]"
+        if isinstance(v, dict):      # an inline table, e.g. a wall's oscillation
+            return "{" + ", ".join(f"{k} = {val(x)}" for k, x in v.items()) + "}"
         raise TypeError(f"cannot write {type(v)} to TOML")
 
     out = []

@@ -46,6 +46,10 @@ def _next_pow2(k: int) -> int:
     return 1 << max(int(k - 1).bit_length(), 6)
 
 
+WALL_STATE = ("wall_p", "wall_q", "wall_v")       # where the walls are, for export_state
+MOTION_STATE = ("wall_piv", "wall_aref")          # and where their prescribed motion is (wall_motion)
+
+
 class Simulation:
     """Build the engine for a scene, set the time step, and advance it.
 
@@ -76,7 +80,8 @@ class Simulation:
         energy = scene.run.track_energy if energy is None else energy
         self.cfg = eng_mod.Config(law=law, integrator=self.integrator,
                                   broadphase=self.broadphase, walls=bool(scene.walls),
-                                  gravity=bool(np.any(gravity != 0)), precision=scene.run.precision, energy=energy)
+                                  gravity=bool(np.any(gravity != 0)), precision=scene.run.precision, energy=energy,
+                                  wall_motion=any(w.turning or w.oscillating for w in scene.walls))
         self.n = scene.n
         self.skin = scene.skin()
         self.mode = mode
@@ -148,6 +153,8 @@ class Simulation:
             e.wall_p.from_numpy(rows[:, 1:3].astype(_np_fp(self.cfg.precision)))
             e.wall_q.from_numpy(rows[:, 3:5].astype(_np_fp(self.cfg.precision)))
             e.wall_v.from_numpy(rows[:, 5:7].astype(_np_fp(self.cfg.precision)))
+            if self.cfg.wall_motion:
+                self._upload_motion(scene.walls)
             e.wfn.fill(0)
             for f in e.wall_hist:
                 f.fill(0)
@@ -164,11 +171,31 @@ class Simulation:
         e.st.from_numpy(st)
         sf = np.zeros(8)
         sf[Engine.DT] = self.dt
+        sf[Engine.TIME] = 0.0     # a scene starts at t = 0 (a checkpoint restores its own clock)
         e.sf.from_numpy(sf)
         e.nb_start.fill(0)
         e.inc_start.fill(0)
         for f in e.pair_hist:
             f.fill(0)
+
+    def _upload_motion(self, walls):
+        """Prescribed motion rows (Config.wall_motion): pivot, offsets of the wall's points from it,
+        oscillation, angular velocity, and the arm (largest distance of a wall point from the
+        pivot) that bounds how far a turn moves the wall."""
+        e, fp = self.eng, _np_fp(self.cfg.precision)
+        rows = {k: [] for k in ("piv", "p0", "q0", "amp", "freq", "omega", "arm")}
+        for w in walls:
+            row = w.as_row()
+            pivot = w.pivot_point()
+            p0 = row[1:3] - pivot
+            q0 = row[3:5] - pivot if w.kind == "segment" else row[3:5]   # a normal or (radius, side) is not a point
+            arm = max(float(np.hypot(*p0)), float(np.hypot(*q0)) if w.kind == "segment" else 0.0)
+            for k, val in (("piv", pivot), ("p0", p0), ("q0", q0), ("amp", w.amplitude), ("freq", w.frequency),
+                           ("omega", w.angular_velocity), ("arm", arm)):
+                rows[k].append(val)
+        for k, val in rows.items():
+            getattr(e, "wall_" + k).from_numpy(np.asarray(val, float).astype(fp))
+        e.wall_aref.fill(0)
 
     def _prime(self):
         """First neighbour list and forces at t = 0, then the integrator's start (v_1/2 for
@@ -356,7 +383,7 @@ class Simulation:
             out["wfn"] = e.wfn.to_numpy()[:n * e.W]
             for name, f in zip(self.law.history_names, e.wall_hist):
                 out["wall_" + name] = f.to_numpy()[:n * e.W]
-            for name in ("wall_p", "wall_q", "wall_v"):
+            for name in WALL_STATE + (MOTION_STATE if self.cfg.wall_motion else ()):
                 out[name] = getattr(e, name).to_numpy()
         if self.cfg.energy:
             out["e_diss"], out["e_wall"] = e.e_diss.to_numpy()[:n], e.e_wall.to_numpy()[:n]
@@ -385,8 +412,10 @@ class Simulation:
             put(e.wfn, s["wfn"].astype(fp), e.N_cap * e.W)
             for name, f in zip(self.law.history_names, e.wall_hist):
                 put(f, s["wall_" + name].astype(fp), e.N_cap * e.W)
-            for name in ("wall_p", "wall_q", "wall_v"):
+            for name in WALL_STATE + (MOTION_STATE if self.cfg.wall_motion else ()):
                 getattr(e, name).from_numpy(s[name].astype(fp))
+            if self.cfg.wall_motion:      # the motion's clock (the whole sf is restored below at a step boundary)
+                e.sf[Engine.TIME] = float(s["sf"][Engine.TIME])
         if self.cfg.energy:
             put(e.e_diss, s["e_diss"], e.N_cap)
             put(e.e_wall, s["e_wall"], e.N_cap)
@@ -509,8 +538,9 @@ class Simulation:
         if not self.cfg.walls:
             return []
         p, q, v = (getattr(self.eng, k).to_numpy().astype(float) for k in ("wall_p", "wall_q", "wall_v"))
-        return [Wall.line(p[k], q[k], v[k]) if w.kind == "line" else Wall.segment(p[k], q[k], v[k])
-                for k, w in enumerate(self.scene.walls)]
+        make = {"line": lambda k: Wall.line(p[k], q[k], v[k]), "segment": lambda k: Wall.segment(p[k], q[k], v[k]),
+                "circle": lambda k: Wall.circle(p[k], q[k][0], bool(q[k][1] > 0), v[k])}
+        return [make[w.kind](k) for k, w in enumerate(self.scene.walls)]
 
     def set_wall_velocity(self, w: int, velocity) -> None:
         """Change wall w's velocity from the next step on (e.g. a servo-controlled wall)."""

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from demlab.errors import SceneError
-from demlab.scene import Scene
+from demlab.scene import Run, Scene
 from demlab.walls import Wall
 
 
@@ -53,6 +53,17 @@ steps = 0
     assert plate.pivot_point().tolist() == [0.0, -3.5]
     again = [Wall.from_dict(w.to_dict()) for w in scene.walls]
     assert [w.to_dict() for w in again] == [w.to_dict() for w in scene.walls]
+    written = Scene.from_toml_string(scene.to_toml_string())       # the scene writer's inline tables
+    assert [w.to_dict() for w in written.walls] == [w.to_dict() for w in scene.walls]
+
+
+def test_lammps_export_refuses_what_it_cannot_write(tmp_path):
+    from demlab.export.lammps import export_lammps
+    for wall in (Wall.circle((0.0, 0.0), 4.0), Wall.line((0.0, -4.0), (0.0, 1.0),
+                                                        oscillation={"amplitude": [0.0, 0.1], "frequency": 2.0})):
+        s = Scene(x=[[0.0, 0.0]], r=[0.5], walls=[wall], run=Run(steps=10, dt=1e-4))
+        with pytest.raises(SceneError, match=r"walls\[0\]: .*not exported to LAMMPS"):
+            export_lammps(s, tmp_path / "out")
 
 
 def test_pose_and_velocity_of_a_turning_shaken_segment():
@@ -94,3 +105,143 @@ def test_bad_wall_tables_name_the_field(table, words):
     assert msg.startswith("walls[2]: ")
     for w in words:
         assert w in msg, msg
+
+
+# --------------------------------------------------------------------------------------------
+# circles and prescribed motion in the engine
+
+from demlab import Simulation  # noqa: E402  (Taichi starts only for the tests below)
+from demlab.scene import Contact  # noqa: E402
+
+G = 9.81
+
+
+def one_grain(x, walls, r=0.5, v=(0.0, 0.0), contact=None, **run):
+    run = {"gravity": (0.0, -G), "dt_factor": 0.1, "duration": 1.0, **run}
+    return Scene(x=[x], r=[r], v=[v], contact=contact or Contact(kn=1.0e5, restitution=0.5),
+                 walls=walls, run=Run(**run))
+
+
+@pytest.mark.parametrize("inside", [True, False])
+def test_a_grain_rests_on_a_circle_with_the_static_overlap(inside):
+    # at the bottom of a drum or on top of a post: m g = kn delta (a damped spring at rest)
+    r, R, kn = 0.5, 4.0, 1.0e5
+    m = math.pi * r * r
+    y = -(R - r) if inside else R + r
+    s = one_grain((0.0, y), [Wall.circle((0.0, 0.0), R, inside=inside)], r=r, duration=2.0)
+    with Simulation(s) as sim:
+        sim.run()
+        ct = sim.contacts()
+        y_end = sim.state()["x"][0, 1]
+    assert ct["wall_fn"][0] == pytest.approx(m * G, rel=1e-3)
+    assert -ct["wall_delta_n"][0] == pytest.approx(m * G / kn, rel=1e-3)
+    assert y_end == pytest.approx(y - m * G / kn, abs=1e-6)
+
+
+def test_a_grain_in_a_slowly_turning_drum_turns_with_it():
+    """Friction and rolling resistance hold the grain to the rim: it rides up with the drum as a
+    rigid body, its centre at angle -pi/2 + omega t on the circle of radius R - r, until the
+    slope reaches the friction angle (atan 0.8 = 39 degrees; 0.5 rad turned at t = 2.5)."""
+    R, r, omega = 5.0, 0.5, 0.2
+    c = Contact(kn=1.0e5, restitution=0.5, kt=2.0e4, mu=0.8, mu_roll=0.5)
+    s = one_grain((0.0, -(R - r)), [Wall.circle((0.0, 0.0), R, angular_velocity=omega)], r=r, contact=c)
+    angles, times = [], []
+    with Simulation(s) as sim:
+        for _ in range(5):
+            sim.run(duration=0.5)
+            x = sim.state()["x"][0]
+            angles.append(math.atan2(x[1], x[0]))
+            times.append(sim.t)
+            assert float(np.hypot(*x)) == pytest.approx(R - r, abs=1e-3)
+    rate = np.polyfit(times, angles, 1)[0]
+    assert rate == pytest.approx(omega, rel=0.01)
+    # without the wall's own velocity at the contact, nothing would drag the grain: it stays put
+    assert angles[-1] - (-math.pi / 2) > 0.45
+
+
+@pytest.mark.parametrize("gamma", [0.8, 0.95, 1.2, 2.0])
+def test_a_grain_on_a_shaken_plate_takes_off_above_gamma_one(gamma):
+    """A plate at A sin(2 pi f t) pushes with m (g + a_plate): the contact force vanishes when the
+    plate's downward acceleration A (2 pi f)^2 sin(2 pi f t) first reaches g, which happens only if
+    Gamma = A (2 pi f)^2 / g > 1, at the phase asin(1 / Gamma). The grain starts moving with the plate
+    (the sine starts at its top speed), at its static overlap; its spring (omega_0 = 357/s) is
+    stiff beside the drive (31/s), so it follows quasi-statically."""
+    f, r, kn = 5.0, 0.5, 1.0e5
+    m = math.pi * r * r
+    A = gamma * G / (2 * math.pi * f) ** 2
+    plate = Wall.line((0.0, 0.0), (0.0, 1.0), oscillation={"amplitude": [0.0, A], "frequency": f})
+    s = one_grain((0.0, r - m * G / kn), [plate], r=r, v=(0.0, 2 * math.pi * f * A), dt_factor=0.2)
+    takeoff, every = None, 2
+    with Simulation(s) as sim:
+        for _ in range(int(3.0 / f / (every * sim.dt))):
+            sim.run(steps=every, every=every)
+            gap = float(sim.eng.x[0][1]) - r - A * math.sin(2 * math.pi * f * sim.t)
+            if gap > 0 and takeoff is None:
+                takeoff = sim.t
+        sample = every * sim.dt
+    if gamma < 1:
+        assert takeoff is None, f"Gamma = {gamma} lifted off at t = {takeoff}"
+    else:
+        expected = math.asin(1.0 / gamma) / (2 * math.pi * f)
+        assert expected - sample < takeoff < expected + 2 * sample, (takeoff, expected)
+
+
+def test_energy_books_close_with_a_shaking_wall():
+    """Gamma = 2: the plate throws the grain up at every period. The plate's work (f . v_wall dt at
+    the contact point) balances the books: the total drifts as a time-step error (measured 0.038,
+    0.0026, 0.00024 at dt_factor 0.2, 0.05, 0.0125 against a work of 1.4-1.5)."""
+    f, r, kn = 5.0, 0.5, 1.0e5
+    m = math.pi * r * r
+    A = 2.0 * G / (2 * math.pi * f) ** 2
+    growth = {}
+    for dt_factor in (0.2, 0.05):
+        plate = Wall.line((0.0, 0.0), (0.0, 1.0), oscillation={"amplitude": [0.0, A], "frequency": f})
+        s = one_grain((0.0, r - m * G / kn), [plate], r=r, v=(0.0, 2 * math.pi * f * A), dt_factor=dt_factor,
+                      duration=3.0 / f)
+        with Simulation(s) as sim:
+            e0 = sim.energies()["total"]
+            sim.run()
+            en = sim.energies()
+        assert en["wall_work"] > 1.0       # the plate did work: the grain flew
+        growth[dt_factor] = abs(en["total"] - e0) / en["wall_work"]
+    assert growth[0.05] < 0.005
+    assert growth[0.05] < growth[0.2] / 4     # it is a time-step error: it shrinks faster than dt
+
+
+def test_a_turning_paddle_far_from_its_pivot_hits_a_grain_between_list_rebuilds():
+    """A paddle 8 long turning about one end (pivot a) sweeps its tip at 8 omega: the list must be
+    rebuilt when any point of the wall has moved skin/2 (the turn times the arm), not only its
+    pivot. With n_v = 100000 only that bound triggers rebuilds; a grain at the tip's path
+    must be struck and thrown (without the bound the paddle would pass through it)."""
+    omega = 2.0
+    paddle = Wall.segment((0.0, 0.0), (8.0, 0.0), angular_velocity=omega, pivot=(0.0, 0.0))
+    grain_at = (7.0 * math.cos(0.6), 7.0 * math.sin(0.6))     # 0.6 rad ahead of the paddle
+    s = one_grain(grain_at, [paddle], gravity=(0.0, 0.0), duration=0.5, neighbor_every=100000)
+    with Simulation(s) as sim:
+        sim.run()
+        v = sim.state()["v"][0]
+        ov = sim.summary()["max_overlap_over_diameter"]
+    # struck by the paddle moving at omega * 7 = 14 at the grain: thrown forward, faster than it
+    assert float(np.hypot(*v)) > 14.0 and ov < 0.05
+    tangent = np.array([-math.sin(0.6), math.cos(0.6)])
+    assert float(v @ tangent) > 10.0
+
+
+def test_a_checkpoint_resumes_a_turning_shaken_drum_bit_for_bit(tmp_path):
+    R = 4.0
+    drum = Wall.circle((0.0, 0.0), R, angular_velocity=0.7,
+                       oscillation={"amplitude": [0.05, 0.0], "frequency": 3.0})
+    x = [[-1.0, -2.9], [0.0, -3.4], [1.0, -2.9], [0.0, -2.3]]
+    c = Contact(kn=1.0e5, restitution=0.5, kt=2.0e4, mu=0.5)
+    s = Scene(x=x, r=[0.5] * 4, contact=c, walls=[drum], run=Run(gravity=(0.0, -G), dt_factor=0.1, duration=1.0,
+                                                                 deterministic=True))
+    with Simulation(s) as sim:
+        sim.run(steps=700)
+        path = sim.save_checkpoint(tmp_path / "cp")
+        sim.run(steps=700)
+        ref = sim.state()
+    with Simulation.from_checkpoint(path) as again:
+        again.run(steps=700)
+        got = again.state()
+    np.testing.assert_array_equal(got["x"], ref["x"])
+    np.testing.assert_array_equal(got["v"], ref["v"])

@@ -17,7 +17,7 @@ radius, moving at the wall's velocity).
 """
 import taichi as ti
 
-from ..walls import LINE
+from ..walls import CIRCLE, LINE
 
 _TYPES = {}
 
@@ -45,13 +45,26 @@ def contact_geometry(geometry: ti.template(), n, delta_n, v_rel, spin_t, dx_rel,
 @ti.func
 def wall_gap(kind, p, q, x, r):
     """delta_n of a grain (centre x, radius r) against a wall row (kind LINE: point p, inward unit
-    normal q; SEGMENT: ends p, q), and the unit vector from the centre towards the wall: the
-    kernels' twin of demlab.walls.wall_gap."""
+    normal q; SEGMENT: ends p, q; CIRCLE: centre p, q = (radius, +1 grains inside / -1 outside)),
+    and the unit vector from the centre towards the wall: the kernels' twin of
+    demlab.walls.wall_gap."""
     n = ti.Vector([0.0, 0.0])
     delta_n = 1.0
     if kind == LINE:
         delta_n = (x - p).dot(q) - r
         n = -q
+    elif kind == CIRCLE:
+        d = x - p
+        dist = d.norm()
+        out = ti.Vector([1.0, 0.0])
+        if dist > 0:
+            out = d / dist
+        if q[1] > 0:      # a drum: the rim lies outward from the centre
+            delta_n = q[0] - dist - r
+            n = out
+        else:             # an obstacle
+            delta_n = dist - q[0] - r
+            n = -out
     else:
         ab = q - p
         u = ti.min(ti.max((x - p).dot(ab) / ab.dot(ab), 0.0), 1.0)

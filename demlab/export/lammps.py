@@ -241,6 +241,12 @@ def _id_list(idx) -> str:
 # ---------------------------------------------------------------------- walls
 def _wall_commands(scene, k, wall, group, model_words, style):
     """LAMMPS commands for demlab wall k (a list of lines), or SceneError when it has no counterpart."""
+    if wall.kind == "circle" or wall.turning or wall.oscillating:
+        what = "a circle" if wall.kind == "circle" else "a turning or oscillating wall"
+        raise SceneError(
+            f"walls[{k}]: {what} is not exported to LAMMPS yet (its counterparts, a region cylinder with "
+            "wall/gran/region, and wall/gran's wiggle, use other conventions); fix: export a scene of straight "
+            "walls at constant velocity")
     if wall.kind != "line":
         raise SceneError(
             f"walls[{k}]: a segment (a={wall.a.tolist()}, b={wall.b.tolist()}) has no LAMMPS counterpart: fix wall/gran "
