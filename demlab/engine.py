@@ -84,6 +84,14 @@ class Slot(enum.IntEnum):
     OVERLAPF = 4     # largest overlap / smaller radius
     H = 5            # grid cell side
     START = 6        # the integrator's start factor (v_1/2 = v_0 + START dt a_0)
+    X0 = 7           # a periodic cell (Config.periodic): lower corner, periods,
+    Y0 = 8
+    LX = 9
+    LY = 10
+    HX = 11          # grid cells per period and their side along a periodic direction (>= H)
+    HY = 12
+    NCX = 13
+    NCY = 14
 
 
 LAW_FIRST = len(Slot)
@@ -108,6 +116,11 @@ class Config:
     precision: str = "f64"
     energy: bool = True     # dissipation and wall-work bookkeeping
     wall_motion: bool = False   # a wall turns or oscillates: poses evaluated in the step (walls.py)
+    periodic: tuple = (False, False)   # periodic x, y (domain.py): minimum images, wrapped positions
+
+    @property
+    def any_periodic(self):
+        return self.periodic[0] or self.periodic[1]
 
     @property
     def friction(self):
@@ -121,7 +134,7 @@ class Config:
         return (self.law.key(), type(self.integrator), id(type(self.integrator)),
                 getattr(self.integrator, "cache_key", None), type(self.broadphase),
                 getattr(self.broadphase, "cache_key", None), self.walls, self.gravity, self.precision, self.energy,
-                self.wall_motion)
+                self.wall_motion, self.periodic)
 
     def physics(self):
         out = self.law.physics()
@@ -129,6 +142,8 @@ class Config:
             out.append("walls")
         if self.wall_motion:
             out.append("wall_motion")
+        if any(self.periodic):
+            out.append("periodic")
         if self.gravity:
             out.append("gravity")
         return out
@@ -140,7 +155,7 @@ class Engine:
     N, NW, NV, STEP, LAST, STAGE, HALT, G1, G2, NPAIRS, NEED, NBUILD, OVF, NFAULT, FORCE, MOVED, PRIME = \
         (int(s) for s in Status)
     DT, HVAL, TIME = (int(s) for s in Real)
-    GX, GY, SKIN, TUNNELF, OVERLAPF, H, START = (int(s) for s in Slot)
+    GX, GY, SKIN, TUNNELF, OVERLAPF, H, START, X0, Y0, LX, LY, HX, HY, NCX, NCY = (int(s) for s in Slot)
     H_OVERFLOW, H_FAR = OVERFLOW, FAR
 
     def __init__(self, cfg: Config, N: int, P: int, C: int, W: int):
@@ -232,8 +247,25 @@ class Engine:
             self.st[Engine.HALT] = code
 
     @ti.func
+    def image(self, d):
+        """The minimum image of a separation d = x_j - x_i along the periodic directions."""
+        if ti.static(self.cfg.periodic[0]):
+            d[0] -= self.prm[Engine.LX] * ti.round(d[0] / self.prm[Engine.LX])
+        if ti.static(self.cfg.periodic[1]):
+            d[1] -= self.prm[Engine.LY] * ti.round(d[1] / self.prm[Engine.LY])
+        return d
+
+    @ti.func
+    def wrap(self, i):
+        """Grain i back into the periodic cell [low, low + L) (whole periods only)."""
+        if ti.static(self.cfg.periodic[0]):
+            self.x[i][0] -= self.prm[Engine.LX] * ti.floor((self.x[i][0] - self.prm[Engine.X0]) / self.prm[Engine.LX])
+        if ti.static(self.cfg.periodic[1]):
+            self.x[i][1] -= self.prm[Engine.LY] * ti.floor((self.x[i][1] - self.prm[Engine.Y0]) / self.prm[Engine.LY])
+
+    @ti.func
     def near(self, i, j):
-        d = self.x[j] - self.x[i]
+        d = self.image(self.x[j] - self.x[i])
         cut = self.r[i] + self.r[j] + self.prm[Engine.SKIN]
         return d.dot(d) < cut * cut
 
@@ -290,7 +322,9 @@ class Engine:
                 self.dth[i] = 0.0
             elif self.go() and self.st[Engine.STAGE] == 0:
                 self.integ.drift(self, i, dt)
-                d = self.x[i] - self.x_ref[i]
+                if ti.static(self.cfg.any_periodic):
+                    self.wrap(i)
+                d = self.image(self.x[i] - self.x_ref[i])
                 if d.dot(d) > half_skin * half_skin:
                     self.st[Engine.MOVED] = 1        # a plain store, and only when it happens
                 step2 = self.dx[i].dot(self.dx[i])
@@ -407,7 +441,7 @@ class Engine:
     @ti.func
     def pair_force(self, q, i, j):
         """The contact law at listed pair q = (i, j): pf, pft, parm, the history, pdiss."""
-        d = self.x[j] - self.x[i]
+        d = self.image(self.x[j] - self.x[i])
         d2 = d.dot(d)
         sum_r = self.r[i] + self.r[j]
         # touching is decided before the square root, so that this branch (taken about as often as

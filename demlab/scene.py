@@ -25,6 +25,7 @@ import numpy as np
 
 from . import validate as check
 from .errors import SceneError
+from .domain import Domain
 from .walls import Wall, wall_gap
 
 
@@ -99,7 +100,7 @@ class Run:
 
 
 PARTICLE_KEYS = {"x", "r", "v", "omega", "density", "file", "fixed"}
-TOP_KEYS = {"particles", "packing", "contact", "walls", "run", "name"}
+TOP_KEYS = {"particles", "packing", "contact", "walls", "run", "name", "domain"}
 
 
 @dataclass
@@ -118,6 +119,7 @@ class Scene:
     run: Run = field(default_factory=Run)
     packing: dict | None = None
     name: str = "scene"
+    domain: Domain = field(default_factory=Domain)
 
     def __post_init__(self):
         self.x = _array(self.x, "particles.x", float)
@@ -133,6 +135,8 @@ class Scene:
             self.contact = _dataclass_from(Contact, self.contact, "contact")
         if isinstance(self.run, dict):
             self.run = _dataclass_from(Run, self.run, "run")
+        if isinstance(self.domain, dict):
+            self.domain = Domain.from_dict(self.domain)
         self.validate()
 
     # -------------------------------------------------------------- derived
@@ -187,6 +191,7 @@ class Scene:
         self._validate_contact()
         self._validate_run()
         check.grid_reach(self, self.skin())
+        self._validate_domain()
         self._validate_overlaps()
 
     def _validate_contact(self):
@@ -217,6 +222,21 @@ class Scene:
             raise SceneError("run: dt and dt_factor both set the time step; fix: keep one")
         if u.duration is not None and u.steps is not None:
             raise SceneError("run: duration and steps both set the length; fix: keep one")
+
+    def _validate_domain(self):
+        """Grains inside the periodic cell, and no grain too large for its period."""
+        dom = self.domain
+        if not dom.any:
+            return
+        for k, (name, span) in enumerate((("periodic_x", dom.periodic_x), ("periodic_y", dom.periodic_y))):
+            if span is None:
+                continue
+            out = np.flatnonzero((self.x[:, k] < span[0]) | (self.x[:, k] >= span[1]))
+            if len(out):
+                g = int(out[0])
+                raise SceneError(f"domain.{name} = {list(span)}: grain {g} at {self.x[g].tolist()} lies outside the "
+                                 f"periodic cell; fix: place the grains in [low, high), or wrap them (Domain.wrap)")
+        dom.check_reach(2.0 * float(self.r.max()) + self.skin())
 
     def _validate_overlaps(self):
         """Grains overlapping each other or a wall by more than overlap_tolerance x the smaller radius."""
@@ -286,7 +306,8 @@ class Scene:
             raise SceneError("walls must be an array of tables: write [[walls]] for each wall")
         kw = dict(contact=_dataclass_from(Contact, d.get("contact", {}), "contact"),
                   run=_dataclass_from(Run, d.get("run", {}), "run"),
-                  walls=[wall_from_dict(w, k) for k, w in enumerate(walls)], name=d.get("name", "scene"))
+                  walls=[wall_from_dict(w, k) for k, w in enumerate(walls)], name=d.get("name", "scene"),
+                  domain=Domain.from_dict(d.get("domain", {})))
         if has_p:
             p = d["particles"]
             _keys(p, PARTICLE_KEYS, "[particles]", "particles.")
@@ -325,6 +346,8 @@ class Scene:
         d["particles"] = p
         d["contact"] = {k: v for k, v in asdict(self.contact).items() if v is not None and not (k == "mu_roll" and v == 0)}
         d["walls"] = [w.to_dict() for w in self.walls]
+        if self.domain.any:
+            d["domain"] = self.domain.to_dict()
         run = {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(self.run).items() if v is not None}
         d["run"] = run
         return d

@@ -81,7 +81,8 @@ class Simulation:
         self.cfg = eng_mod.Config(law=law, integrator=self.integrator,
                                   broadphase=self.broadphase, walls=bool(scene.walls),
                                   gravity=bool(np.any(gravity != 0)), precision=scene.run.precision, energy=energy,
-                                  wall_motion=any(w.turning or w.oscillating for w in scene.walls))
+                                  wall_motion=any(w.turning or w.oscillating for w in scene.walls),
+                                  periodic=scene.domain.periodic)
         self.n = scene.n
         self.skin = scene.skin()
         self.mode = mode
@@ -105,12 +106,15 @@ class Simulation:
         self.rank = np.empty_like(self.order)
         self.rank[self.order] = np.arange(self.n)
         # capacities: the pairs listed now, with room for the packing to densify
-        pairs_now = bp_mod.SweepAndPrune().pairs(scene.x, scene.r, self.skin)
+        self.domain = scene.domain
+        if self.domain.any:
+            _check_periodic_broadphase(self.broadphase, self.domain, 2.0 * float(scene.r.max()) + self.skin)
+        pairs_now = bp_mod.SweepAndPrune().pairs(scene.x, scene.r, self.skin, domain=self.domain)
         # a power of two, so that near-identical scenes share a pooled engine
         P = pair_capacity or _next_pow2(int(1.5 * len(pairs_now)) + 2 * self.n)
         C = _next_pow2(2 * self.n) if self.broadphase.name == "grid" else 1
         # time step (before an engine is taken: a refused step costs no engine)
-        contacts_now = pairs_now[_gaps(scene.x, scene.r, pairs_now) < 0] if len(pairs_now) else pairs_now
+        contacts_now = pairs_now[_gaps(scene.x, scene.r, pairs_now, self.domain) < 0] if len(pairs_now) else pairs_now
         self.dt, self.estimate = time_step(scene, dt, contacts_now, law=law)
         validate.motion(scene, self.dt)
         self.eng = eng_mod.acquire(self.cfg, _next_pow2(self.n) if self.n > 64 else self.n, P, C, len(scene.walls))
@@ -162,7 +166,7 @@ class Simulation:
             e.e_diss.fill(0)
             e.e_wall.fill(0)
         prm = np.zeros(e.prm.shape[0])
-        for slot, val in {**self._params, Slot.H: 2.0 * float(scene.r.max()) + self.skin,
+        for slot, val in {**self._params, **self._cell_slots(2.0 * float(scene.r.max()) + self.skin),
                           **self.law.values(scene.contact)}.items():
             prm[slot] = val
         e.prm.from_numpy(prm.astype(_np_fp(self.cfg.precision)))
@@ -177,6 +181,17 @@ class Simulation:
         e.inc_start.fill(0)
         for f in e.pair_hist:
             f.fill(0)
+
+    def _cell_slots(self, h: float) -> dict:
+        """The grid cell side H = h and, along a periodic direction, the cell (low corner, period,
+        a whole number of cells >= 3 per period, their side >= h)."""
+        out = {Slot.H: h}
+        lo, L = self.domain.low(), self.domain.period()
+        for k, (x0, ln, hs, nc) in enumerate(((Slot.X0, Slot.LX, Slot.HX, Slot.NCX), (Slot.Y0, Slot.LY, Slot.HY, Slot.NCY))):
+            if L[k] > 0:
+                cells = max(1, int(L[k] // h))
+                out.update({x0: lo[k], ln: L[k], hs: L[k] / cells, nc: float(cells)})
+        return out
 
     def _upload_motion(self, walls):
         """Prescribed motion rows (Config.wall_motion): pivot, offsets of the wall's points from it,
@@ -325,7 +340,7 @@ class Simulation:
         e = self.eng
         n = self.n
         x = e.x.to_numpy()[:n].astype(float)
-        pairs = self.broadphase.pairs(x, self.scene.r[self.order], self.skin)
+        pairs = self.broadphase.pairs(x, self.scene.r[self.order], self.skin, domain=self.domain)
         if len(pairs) > e.P:
             self._grow(len(pairs), from_old_list=False)   # nothing saved yet: the list is current
             e = self.eng
@@ -504,10 +519,10 @@ class Simulation:
         pi, pj = e.pair_i.to_numpy()[:npairs], e.pair_j.to_numpy()[:npairs]
         x = e.x.to_numpy()[:n].astype(float)
         pairs = np.stack([pi, pj], 1)
-        dn = _gaps(x, self.scene.r[o], pairs)
+        dn = _gaps(x, self.scene.r[o], pairs, self.domain)
         touch = dn < 0
         # F_n = -F . n (the engine stores the force vector pf = -F_n n + F_t t on the owner)
-        d = x[pj[touch]] - x[pi[touch]]
+        d = self.domain.separation(x[pj[touch]] - x[pi[touch]])
         fn = -np.einsum("ij,ij->i", e.pf.to_numpy()[:npairs][touch].astype(float), d) / np.linalg.norm(d, axis=1)
         # input indices; F_t and delta_t are the same seen from either grain (n and t both flip),
         # a model's odd history (the rolling angle theta_r = theta_i - theta_j) changes sign
@@ -608,7 +623,8 @@ class Simulation:
             full = np.zeros(N)
             full[:self.n] = a
             f.from_numpy(full.astype(fp))
-        e.prm[Slot.H] = 2.0 * float(r.max()) + self.skin
+        for slot, val in self._cell_slots(2.0 * float(r.max()) + self.skin).items():
+            e.prm[slot] = val
         e.st[Engine.FORCE] = 1
         # lighter grains have a shorter critical step: refuse to go on above it
         _, self.estimate = time_step(self.scene, self.dt, law=self.law)
@@ -716,8 +732,9 @@ def time_step(scene: Scene, dt: float | None = None, contacts=None, law: Contact
     run.check_dt, a step above the estimate is refused. contacts: the pairs touching now (found
     here when not given), for the estimate's many-contacts mode."""
     if contacts is None:
-        pairs = bp_mod.SweepAndPrune().pairs(scene.x, scene.r, 0.0) if scene.n > 1 else np.zeros((0, 2), np.int32)
-        contacts = pairs[_gaps(scene.x, scene.r, pairs) < 0] if len(pairs) else pairs
+        pairs = bp_mod.SweepAndPrune().pairs(scene.x, scene.r, 0.0, domain=scene.domain) if scene.n > 1 \
+            else np.zeros((0, 2), np.int32)
+        contacts = pairs[_gaps(scene.x, scene.r, pairs, scene.domain) < 0] if len(pairs) else pairs
     estimate = stability.critical_dt(scene, contacts, law=law)
     run = scene.run
     if dt is None:
@@ -750,8 +767,22 @@ def _np_fp(precision):
     return np.float64 if precision == "f64" else np.float32
 
 
-def _gaps(x, r, pairs):
+def _gaps(x, r, pairs, domain=None):
+    """delta_n (m,) of pairs (m, 2); across a periodic boundary by the minimum image."""
     if len(pairs) == 0:
         return np.zeros(0)
     i, j = pairs[:, 0], pairs[:, 1]
-    return np.linalg.norm(x[j] - x[i], axis=1) - r[i] - r[j]
+    d = x[j] - x[i] if domain is None else domain.separation(x[j] - x[i])
+    return np.linalg.norm(d, axis=1) - r[i] - r[j]
+
+
+def _check_periodic_broadphase(broadphase, domain, h):
+    """SceneError for a broad phase that cannot see a periodic cell's images."""
+    if broadphase.name == "delaunay":
+        raise SceneError("run.broadphase = \"delaunay\" does not see the images of a periodic cell; fix: "
+                         "broadphase = \"grid\", \"sap\" or \"brute\"")
+    if broadphase.name == "grid":
+        for name, L in zip(("periodic_x", "periodic_y"), domain.period()):
+            if 0 < L < 3.0 * h:
+                raise SceneError(f"domain.{name}: a period of {L:g} holds fewer than 3 grid cells of side {h:g} "
+                                 f"(largest diameter + skin); fix: a longer period, or broadphase = \"sap\" or \"brute\"")

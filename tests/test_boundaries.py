@@ -245,3 +245,105 @@ def test_a_checkpoint_resumes_a_turning_shaken_drum_bit_for_bit(tmp_path):
         got = again.state()
     np.testing.assert_array_equal(got["x"], ref["x"])
     np.testing.assert_array_equal(got["v"], ref["v"])
+
+
+# --------------------------------------------------------------------------------------------
+# periodic cells
+
+from demlab.domain import Domain  # noqa: E402
+
+
+def slow_minimum_image_forces(x, r, kn, L):
+    """Every pair by the minimum image (an O(n^2) loop, independent of the engine): pairs (i, j)
+    touching and the linear spring forces kn delta_n n on each grain, for a cell of periods L (2,)."""
+    n = len(r)
+    f = np.zeros((n, 2))
+    pairs = set()
+    for i in range(n):
+        for j in range(i + 1, n):
+            d = x[j] - x[i]
+            d -= L * np.round(d / L)
+            dist = math.hypot(*d)
+            dn = dist - r[i] - r[j]
+            if dn < 0:
+                f[i] += kn * dn * d / dist
+                f[j] -= kn * dn * d / dist
+                pairs.add((i, j))
+    return f, pairs
+
+
+@pytest.mark.parametrize("broadphase, periodic", [("brute", "x"), ("grid", "xy"), ("grid", "x"), ("sap", "xy")])
+def test_periodic_contacts_and_forces_match_a_slow_minimum_image_reference(broadphase, periodic):
+    # a jittered square lattice of pitch 1 filling the 12 x 12 cell, radii 0.48-0.56: neighbours
+    # overlap, across the boundary too (its images are one period away)
+    L = 12.0
+    rng = np.random.default_rng(7)
+    grid = np.stack(np.meshgrid(np.arange(12) + 0.5, np.arange(12) + 0.5), -1).reshape(-1, 2)
+    x = np.mod(grid + rng.uniform(-0.05, 0.05, grid.shape), L)
+    r = rng.uniform(0.48, 0.56, len(x))
+    dom = Domain(periodic_x=(0.0, L), periodic_y=(0.0, L) if periodic == "xy" else None)
+    period = np.array([L, L if periodic == "xy" else 1e300])
+    kn = 1.0e4
+    f_ref, pairs_ref = slow_minimum_image_forces(x, r, kn, period)
+    across = [(i, j) for i, j in pairs_ref if np.any(np.abs(x[j] - x[i]) > L / 2)]
+    assert len(across) >= 5
+    s = Scene(x=x, r=r, contact=Contact(kn=kn, restitution=1.0), domain=dom,
+              run=Run(gravity=(0.0, 0.0), dt_factor=0.1, broadphase=broadphase, steps=0, overlap_tolerance=5.0))
+    with Simulation(s, overlap_limit=5.0) as sim:     # the first force pass only (t = 0)
+        ct = sim.contacts()
+        force = sim.eng.a.to_numpy()[:s.n][sim.rank] * s.m[:, None]
+    assert set(map(tuple, ct["pairs"].tolist())) == pairs_ref
+    np.testing.assert_allclose(force, f_ref, atol=1e-9 * kn)
+
+
+def test_grains_collide_across_the_boundary_and_come_back_wrapped():
+    """Two equal grains 2 apart through the boundary at x = 0 = 10, approaching at 1 each: an
+    elastic head-on impact (restitution 1, no friction) swaps their velocities, at t = 0.5; at
+    t = 2 each is 1.5 back from the contact. A third grain crosses the boundary at 3 per time unit:
+    8 + 3 x 2 = 14 comes out as 4, and every output position stays in [0, 10)."""
+    L = 10.0
+    s = Scene(x=[[L - 1.0, 5.0], [1.0, 5.0], [8.0, 2.0]], r=[0.5, 0.5, 0.5], v=[[1.0, 0.0], [-1.0, 0.0], [3.0, 0.0]],
+              contact=Contact(kn=1.0e5, restitution=1.0), domain=Domain(periodic_x=(0.0, L)),
+              run=Run(gravity=(0.0, 0.0), dt_factor=0.05, duration=2.0))
+    with Simulation(s) as sim:
+        xs = []
+        for _ in range(20):
+            sim.run(duration=0.1)
+            xs.append(sim.state()["x"][:, 0])
+        v = sim.state()["v"]
+    xs = np.array(xs)
+    assert np.all((xs >= 0.0) & (xs < L))
+    np.testing.assert_allclose(v[:2], [[-1.0, 0.0], [1.0, 0.0]], atol=2e-3)    # e = 1 up to the step
+    np.testing.assert_allclose(xs[-1], [L - 0.5 - 1.5, 0.5 + 1.5, 4.0], atol=0.01)
+
+
+@pytest.mark.parametrize("domain, scene_kw, words", [
+    ({"periodic_x": [0.0, 2.5]}, {}, ["domain.periodic_x", "half the period", "fix"]),
+    ({"periodic_x": [5.0, 1.0]}, {}, ["domain.periodic_x", "low < high"]),
+    ({"periodic_y": "wide"}, {}, ["domain.periodic_y", "'wide'"]),
+    ({"periodic_x": [0.0, 10.0], "shear_rate": 0.5}, {}, ["domain.shear_rate", "not in this version"]),
+    ({"periodic_x": [0.0, 10.0], "tilt": 1}, {}, ["unknown key domain.tilt"]),
+    ({"periodic_x": [2.0, 10.0]}, {}, ["domain.periodic_x", "grain 0", "outside the periodic cell"]),
+])
+def test_bad_domains_are_refused_with_the_field(domain, scene_kw, words):
+    with pytest.raises(SceneError) as err:
+        Scene.from_dict({"particles": {"x": [[1.0, 1.0]], "r": [0.6]}, "domain": domain, "run": {"steps": 0}})
+    for w in words:
+        assert w in str(err.value), str(err.value)
+
+
+@pytest.mark.parametrize("broadphase, words", [("delaunay", ["delaunay", "images", "fix"]),
+                                                ("grid", ["fewer than 3 grid cells", "sap"])])
+def test_broad_phases_that_cannot_serve_a_periodic_cell_say_so(broadphase, words):
+    s = Scene(x=[[0.5, 1.0], [2.0, 1.0]], r=[0.5, 0.5], domain=Domain(periodic_x=(0.0, 3.2)),
+              run=Run(gravity=(0.0, 0.0), dt=1e-3, steps=1, broadphase=broadphase))
+    with pytest.raises(SceneError) as err:
+        Simulation(s)
+    for w in words:
+        assert w in str(err.value), str(err.value)
+
+
+def test_domain_round_trips_through_the_scene_file():
+    s = Scene(x=[[1.0, 1.0]], r=[0.5], domain=Domain(periodic_x=(0.0, 8.0), periodic_y=(-1.0, 7.0)))
+    again = Scene.from_toml_string(s.to_toml_string())
+    assert again.domain == s.domain

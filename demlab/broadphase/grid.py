@@ -24,13 +24,24 @@ class Grid:
         return ti.cast((ti.cast(c[0], ti.u32) + row) & ti.u32(e.C - 1), ti.i32)
 
     @ti.func
+    def cell_of(self, e: ti.template(), x):
+        """Cell coordinates (as reals) of a point: x / H, and along a periodic direction the cell
+        of a whole number of cells per period (side HX >= H, counted from the cell's low edge)."""
+        q = x / e.prm[e.H]
+        if ti.static(e.cfg.periodic[0]):
+            q[0] = ti.min((x[0] - e.prm[e.X0]) / e.prm[e.HX], e.prm[e.NCX] - 0.5)
+        if ti.static(e.cfg.periodic[1]):
+            q[1] = ti.min((x[1] - e.prm[e.Y0]) / e.prm[e.HY], e.prm[e.NCY] - 0.5)
+        return q
+
+    @ti.func
     def prepare(self, e: ti.template()):
         for c in range(e.C):
             if e.go_build():
                 e.cell_count[c] = 0
         for i in range(e.st[e.N]):
             if e.go_build():
-                q = e.x[i] / e.prm[e.H]
+                q = self.cell_of(e, e.x[i])
                 if ti.abs(q[0]) < MAX_CELL_COORD and ti.abs(q[1]) < MAX_CELL_COORD:
                     c = ti.Vector([ti.cast(ti.floor(q[0]), ti.i32), ti.cast(ti.floor(q[1]), ti.i32)])
                     e.cell[i] = c
@@ -49,6 +60,39 @@ class Grid:
 
     @ti.func
     def visit(self, e: ti.template(), i, fill: ti.template(), base):
+        cnt = 0
+        if ti.static(e.cfg.any_periodic):
+            cnt = self.visit_periodic(e, i, fill, base)
+        else:
+            cnt = self.visit_open(e, i, fill, base)
+        return cnt
+
+    @ti.func
+    def visit_periodic(self, e: ti.template(), i, fill: ti.template(), base):
+        """The 9 cells around grain i's, wrapped along the periodic directions (NC >= 3 cells per
+        period, so the 9 are distinct and each pair is met once)."""
+        cnt = 0
+        ci = e.cell[i]
+        for dy in range(-1, 2):
+            for dx in range(-1, 2):
+                c = ti.Vector([ci[0] + dx, ci[1] + dy])
+                if ti.static(e.cfg.periodic[0]):
+                    c[0] = (c[0] + ti.cast(e.prm[e.NCX], ti.i32)) % ti.cast(e.prm[e.NCX], ti.i32)
+                if ti.static(e.cfg.periodic[1]):
+                    c[1] = (c[1] + ti.cast(e.prm[e.NCY], ti.i32)) % ti.cast(e.prm[e.NCY], ti.i32)
+                b = self.bucket(e, c)
+                for k in range(e.cell_start[b], e.cell_start[b + 1]):
+                    j = e.cell_list[k]
+                    if j > i:
+                        cj = e.cell[j]
+                        if cj[0] == c[0] and cj[1] == c[1] and e.near(i, j):
+                            if ti.static(fill):
+                                e.pair_j[base + cnt] = j
+                            cnt += 1
+        return cnt
+
+    @ti.func
+    def visit_open(self, e: ti.template(), i, fill: ti.template(), base):
         cnt = 0
         ci = e.cell[i]
         for dy in range(-1, 2):

@@ -38,7 +38,12 @@ class SweepAndPrune:
     name = "sap"
     on_host = True
 
-    def pairs(self, x, r, skin, chunk=200_000):
+    def pairs(self, x, r, skin, chunk=200_000, domain=None):
+        """Candidate pairs (m, 2), i < j. With a periodic `domain` (demlab.domain.Domain), the
+        grains within a contact's reach of a periodic edge are swept again as images shifted by
+        a period, so the pairs across the boundary are found too (each pair once)."""
+        if domain is not None and domain.any:
+            return self._periodic_pairs(x, r, skin, chunk, domain)
         half = r + 0.5 * skin
         lo, hi = x[:, 0] - half, x[:, 0] + half
         order = np.argsort(lo, kind="stable")
@@ -69,6 +74,31 @@ class SweepAndPrune:
         if not out_i:
             return np.zeros((0, 2), np.int32)
         return _finish(np.concatenate(out_i), np.concatenate(out_j))
+
+
+    def _periodic_pairs(self, x, r, skin, chunk, domain):
+        reach = 2.0 * float(r.max()) + skin
+        lo, L = domain.low(), domain.period()
+        idx, pts = [np.arange(len(r))], [x]
+        shifts = [(sx, sy) for sx in (-1, 0, 1) for sy in (-1, 0, 1) if (sx, sy) != (0, 0)
+                  and (sx == 0 or L[0] > 0) and (sy == 0 or L[1] > 0)]
+        for sx, sy in shifts:
+            # the image shifted by (sx, sy) periods matters only within reach of the opposite edges
+            keep = np.ones(len(r), bool)
+            for k, s in ((0, sx), (1, sy)):
+                if s == 1:
+                    keep &= x[:, k] < lo[k] + reach
+                elif s == -1:
+                    keep &= x[:, k] >= lo[k] + L[k] - reach
+            g = np.flatnonzero(keep)
+            idx.append(g)
+            pts.append(x[g] + np.array([sx * L[0], sy * L[1]]))
+        idx = np.concatenate(idx)
+        ext = self.pairs(np.concatenate(pts), r[idx], skin, chunk)
+        i, j = idx[ext[:, 0]], idx[ext[:, 1]]
+        keep = i != j
+        pairs = np.unique(np.stack([np.minimum(i, j), np.maximum(i, j)], 1)[keep], axis=0)
+        return pairs.astype(np.int32).reshape(-1, 2)
 
 
 class Delaunay:
