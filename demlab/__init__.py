@@ -10,7 +10,7 @@ __version__ = "0.1.0"
 
 _LAZY = {
     "Scene": ("scene", "Scene"), "Contact": ("scene", "Contact"), "Run": ("scene", "Run"),
-    "Wall": ("walls", "Wall"), "Simulation": ("simulation", "Simulation"),
+    "Wall": ("walls", "Wall"), "Domain": ("domain", "Domain"), "Simulation": ("simulation", "Simulation"),
     "ContactLaw": ("contact", "ContactLaw"), "critical_dt": ("stability", "critical_dt"),
 }
 
