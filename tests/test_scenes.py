@@ -23,7 +23,7 @@ from demlab import Scene, Simulation
 from demlab.errors import SceneError, StabilityError
 from demlab.render import force_chains_rgb, frame_rgb
 from demlab.scenes import SCENES, load, make, toml_path
-from demlab.scenes import avalanche, compression, conveyor, heap, hourglass, silo
+from demlab.scenes import avalanche, compression, conveyor, drum, heap, hourglass, silo
 from demlab.scenes._common import MEAN_AREA, material, run_frames, run_settings
 from demlab.walls import Wall
 
@@ -47,6 +47,7 @@ def test_scene_file_loads_to_the_factory_scene(name):
     np.testing.assert_array_equal(b.fixed, a.fixed)
     np.testing.assert_allclose(b.v, a.v)
     np.testing.assert_allclose(_walls_rows(b), _walls_rows(a))
+    assert [w.to_dict() for w in b.walls] == [w.to_dict() for w in a.walls]     # motion included
     assert dataclasses.asdict(b.contact) == dataclasses.asdict(a.contact)
     assert dataclasses.asdict(b.run) == dataclasses.asdict(a.run)
 
@@ -375,29 +376,30 @@ def test_conveyor_carries_the_grains_at_the_belt_speed():
 
 
 @pytest.mark.slow
-def test_drum_circulates_and_sends_the_large_grains_to_the_foot():
-    s = conveyor.make_drum()
-    before = conveyor.segregation(s.x, s.r)
-    with Simulation(s) as sim:
-        sim.run(duration=30.0)
-        st = sim.state()
-    x, v = st["x"], st["v"]
-    low = x[:, 1] < np.percentile(x[:, 1], 20)
-    # the belt drags the bottom forward (disks roll on it, so slower than the belt's 3)
-    assert np.mean(v[low, 0]) > 0.1, "the bottom rides with the belt"
-    surface = np.zeros(s.n, bool)
-    bins = np.digitize(x[:, 0], np.arange(0, 31, 2.0))
-    for b in np.unique(bins):
-        idx = np.flatnonzero(bins == b)
-        surface[idx[np.argsort(x[idx, 1])[-2:]]] = True
-    assert np.mean(v[surface, 0]) < 0.0, "the free surface avalanches back"
-    after = conveyor.segregation(x, s.r)
-    print("segregation (large minus small, in d):", before, "->", after)
-    # the large grains ride the surface down to the foot of the slope, far from the belt's end wall.
-    # One run is chaotic: five runs whose start differed by 1e-9 d (what another processor's rounding
-    # does) moved the large grains by 3.3 to 5.1 d (mean 4.4, standard deviation 0.7); 1.5 d is four
-    # standard deviations below the mean.
-    assert after["dx"] < before["dx"] - 1.5, (before, after)
+def test_a_turning_drum_gathers_the_small_grains_in_its_core():
+    """Radial segregation in a half-full drum at Fr = 0.05: after one revolution the small grains
+    sit nearer the bed's centroid than the large ones. The deposit fill starts the other way
+    (index -0.24, -1.16, -0.79 for seeds 1-3). Measured over the second revolution (9 samples):
+    means 0.24, 0.97, 1.00 (mean 0.74, standard error 0.24); rises from the start 0.48, 2.13,
+    1.79. The test asks a positive mean index (3 standard errors below the measured one) and a
+    rise in every run; the dynamic angle there read 36-39 degrees (spread 4-7 within a run)."""
+    means, rises = [], []
+    for seed in (1, 2, 3):
+        s = drum.make_drum(froude=0.05, seed=seed)
+        assert drum.froude(s) == pytest.approx(0.05)
+        start = drum.segregation_index(s.x, s.r)
+        turn = 2 * math.pi / s.walls[0].angular_velocity
+        samples = []
+        with Simulation(s) as sim:
+            sim.run(duration=turn)
+            for _ in range(8):
+                sim.run(duration=turn / 8)
+                samples.append(drum.segregation_index(sim.state()["x"], s.r))
+        means.append(float(np.mean(samples)))
+        rises.append(means[-1] - start)
+    print("segregation index over the second revolution:", means, "rise:", rises)
+    assert np.mean(means) > 0.0, means
+    assert min(rises) > 0.0, rises
 
 
 # --------------------------------------------------------------------------------------------
