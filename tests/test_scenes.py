@@ -23,7 +23,7 @@ from demlab import Scene, Simulation
 from demlab.errors import SceneError, StabilityError
 from demlab.render import force_chains_rgb, frame_rgb
 from demlab.scenes import SCENES, load, make, toml_path
-from demlab.scenes import avalanche, compression, conveyor, drum, heap, hourglass, silo
+from demlab.scenes import avalanche, compression, conveyor, drum, heap, hourglass, silo, vibration
 from demlab.scenes._common import MEAN_AREA, material, run_frames, run_settings
 from demlab.walls import Wall
 
@@ -400,6 +400,23 @@ def test_a_turning_drum_gathers_the_small_grains_in_its_core():
     print("segregation index over the second revolution:", means, "rise:", rises)
     assert np.mean(means) > 0.0, means
     assert min(rises) > 0.0, rises
+
+
+@pytest.mark.parametrize("gamma", [0.7, 2.5])
+def test_a_shaken_layer_flies_only_above_gamma_one(gamma):
+    """The threshold Gamma = A (2 pi f)^2 / g = 1 (the single-grain phase is checked against the
+    formula in test_boundaries.py) holds for a 3-grain-deep layer: at Gamma = 0.7 the lowest grain
+    never leaves the plate (measured gap at most -3e-4 d: it stays pressed); at 2.5 the layer
+    flies once a period (measured: up to 0.015 d, off the plate in 10 % of the samples)."""
+    s = vibration.make_vibration(gamma=gamma)
+    assert vibration.gamma_of(s) == pytest.approx(gamma)
+    with Simulation(s) as sim:
+        sim.run(duration=0.4)                # the bed settles onto the plate
+        gaps = vibration.lift_off(sim, 1.0)
+    if gamma < 1:
+        assert gaps.max() < 0.0, gaps.max()
+    else:
+        assert gaps.max() > 0.005 and np.mean(gaps > 0.002) > 0.03, (gaps.max(), np.mean(gaps > 0.002))
 
 
 # --------------------------------------------------------------------------------------------

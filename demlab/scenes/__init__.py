@@ -7,7 +7,7 @@ factory's defaults, as a scene file demlab/scenes/toml/<name>.toml (`demlab run`
 
 Scenes: hourglass, silo (discharge, Beverloo, clogging), avalanche_smooth / avalanche_rough,
 heap (angle of repose), compressed_box (force chains), conveyor (a moving wall), drum (a
-turning circular drum that segregates a mixture). Each module documents what to measure in it.
+turning circular drum that segregates a mixture), vibration (a layer on a shaken plate). Each module documents what to measure in it.
 The modules import Taichi only when a run starts: building a scene is plain numpy.
 """
 from __future__ import annotations
@@ -27,6 +27,7 @@ _REGISTRY = {
     "compressed_box": ("compression", "make_compressed_box", {}),
     "conveyor": ("conveyor", "make_conveyor", {}),
     "drum": ("drum", "make_drum", {}),
+    "vibration": ("vibration", "make_vibration", {}),
 }
 SCENES = tuple(_REGISTRY)
 
