@@ -307,7 +307,7 @@ class Scene:
         kw = dict(contact=_dataclass_from(Contact, d.get("contact", {}), "contact"),
                   run=_dataclass_from(Run, d.get("run", {}), "run"),
                   walls=[wall_from_dict(w, k) for k, w in enumerate(walls)], name=d.get("name", "scene"),
-                  domain=Domain.from_dict(d.get("domain", {})))
+                  domain=Domain.from_dict(check.table("domain", d.get("domain", {}))))
         if has_p:
             p = d["particles"]
             _keys(p, PARTICLE_KEYS, "[particles]", "particles.")

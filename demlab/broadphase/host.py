@@ -129,7 +129,9 @@ class Delaunay:
         e.sort(axis=1)
         return np.unique(e, axis=0)
 
-    def pairs(self, x, r, skin, count_misses=True):
+    def pairs(self, x, r, skin, count_misses=True, domain=None):
+        """Candidate pairs (m, 2), i < j. domain: only an open one (a periodic cell is refused
+        before a run starts: the triangulation has no images)."""
         e = self.edges(x)
         if len(e) == 0:
             return np.zeros((0, 2), np.int32)
