@@ -75,7 +75,8 @@ def run_scene(scene: Scene, out: str, png: bool = False, gif: bool = False, chec
             add_frame(sim)
         calls = int(np.gcd(every, checkpoint_every)) if checkpoint_every else every
         try:
-            sim.run(steps=max(total - sim.steps_done, 0), callback=keep, every=calls, check_every=every,
+            # force: the plan (frames included) was checked above by validate.resources
+            sim.run(steps=max(total - sim.steps_done, 0), callback=keep, every=calls, check_every=every, force=True,
                     progress=progress)
         except RunInterrupted as exc:
             interrupted = exc

@@ -273,13 +273,16 @@ class Simulation:
         self.wall_s += time.perf_counter() - t
 
     def run(self, steps: int | None = None, duration: float | None = None, callback=None, every: int | None = None,
-            check_every: int | None = None, progress: bool = False) -> None:
+            check_every: int | None = None, progress: bool = False, force: bool = False) -> None:
         """Advance by `steps` (or `duration`, or the scene's run length). `callback(sim)` is called
         every `every` steps (default: the scene's output_every); the energy balance is checked every
         `check_every` steps (default: the same) and a growing total energy stops the run. Ctrl-C (or a
         Jupyter kernel interrupt) stops at the end of the current chunk with progress.RunInterrupted
-        (a KeyboardInterrupt): the state is that of a whole step, and run() goes on from it."""
+        (a KeyboardInterrupt): the state is that of a whole step, and run() goes on from it.
+        A run estimated to take longer than validate.MAX_RUN_SECONDS is refused up front (SceneError
+        with the estimate) unless `force` or the scene's run.allow_long."""
         steps = validate.run_length(self.scene, self.dt, steps, duration)
+        validate.resources(self.scene, self.dt, steps, force=force, frames=False)
         every = every or self.scene.run.output_every
         check_every = check_every or every
         from .progress import Progress, RunInterrupted, StopOnInterrupt

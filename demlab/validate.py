@@ -426,12 +426,14 @@ def run_length(scene, dt: float, steps=None, duration=None) -> int:
     return int(steps)
 
 
-def resources(scene, dt: float, steps: int | None = None, force: bool = False) -> Plan:
+def resources(scene, dt: float, steps: int | None = None, force: bool = False, frames: bool = True) -> Plan:
     """Estimate the run's steps, time and memory; refuse (SceneError quoting the estimate) beyond
-    MAX_RUN_SECONDS or MAX_MEMORY_FRACTION of the machine, unless force or run.allow_long."""
+    MAX_RUN_SECONDS or MAX_MEMORY_FRACTION of the machine, unless force or run.allow_long.
+    frames: whether the run keeps a frame every output_every steps (demlab run does;
+    Simulation.run keeps none)."""
     steps = run_length(scene, dt, steps)
     n = scene.n
-    frames = steps // scene.run.output_every + 2
+    frames = steps // scene.run.output_every + 2 if frames else 0
     seconds = steps * (n * SECONDS_PER_PARTICLE_STEP + SECONDS_PER_STEP)
     nbytes = n * ENGINE_BYTES_PER_GRAIN + frames * (n * FRAME_BYTES_PER_GRAIN + FRAME_BYTES)
     plan = Plan(steps=steps, frames=frames, seconds=seconds, bytes=nbytes)
@@ -440,7 +442,8 @@ def resources(scene, dt: float, steps: int | None = None, force: bool = False) -
     memory = physical_memory()
     if seconds > MAX_RUN_SECONDS:
         raise SceneError(f"this run would take {plan.describe()}, beyond the {_duration(MAX_RUN_SECONDS)} limit; fix: "
-                         f"fewer steps (or a larger dt), or insist with [run] allow_long = true (demlab run --force)")
+                         f"fewer steps (or a larger dt), or insist with [run] allow_long = true (demlab run --force, "
+                         f"Simulation.run(force=True))")
     if nbytes > MAX_MEMORY_FRACTION * memory:
         raise SceneError(f"this run would hold {plan.describe()}, more than {MAX_MEMORY_FRACTION:.0%} of this machine's "
                          f"{memory / 2 ** 30:.1f} GiB; fix: a larger output_every (fewer frames), fewer steps, or "

@@ -428,3 +428,20 @@ def test_arch_precedence_and_a_gpu_probe_that_crashes(monkeypatch, tmp_path):
     monkeypatch.setenv("DEMLAB_ARCH_STRICT", "1")
     with pytest.raises(SceneError, match="no usable GPU"):
         runtime.resolve_arch("gpu")
+
+
+def test_python_run_refuses_a_run_nobody_can_wait_for():
+    # 100 grains for 1e9 steps: 1e11 particle-steps, hours by the cost model; refused before a
+    # step is taken, with the estimate and the way to insist
+    from demlab import Simulation, validate
+    xs, ys = np.meshgrid(np.arange(10.0), np.arange(10.0))
+    s = Scene(x=np.column_stack([xs.ravel(), ys.ravel()]), r=np.full(100, 0.4),
+              contact=Contact(kn=1e4, restitution=0.5), run=Run(dt_factor=0.1, steps=10))
+    with Simulation(s) as sim:
+        with pytest.raises(SceneError, match=r"1,000,000,000 steps.*force=True"):
+            sim.run(steps=10 ** 9)
+        assert sim.steps_done == 0
+        plan = validate.resources(s, sim.dt, 10 ** 9, force=True, frames=False)
+        assert plan.seconds > validate.MAX_RUN_SECONDS and plan.frames == 0
+        sim.run(steps=10)                    # an ordinary run is not touched
+        assert sim.steps_done == 10

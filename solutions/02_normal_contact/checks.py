@@ -1,6 +1,6 @@
 """Graded stages of lesson 2. References: the linear spring-dashpot's analytic restitution
 e = exp(-pi zeta / sqrt(1 - zeta^2)), contact duration t_c = pi / (omega_0 sqrt(1 - zeta^2)) and
-the elastic overlap delta_max = v sqrt(m*/k_n) (DESIGN.md, "Reference results")."""
+the elastic overlap delta_max = v sqrt(m*/k_n) (the damped oscillator of one contact)."""
 import math
 
 import numpy as np

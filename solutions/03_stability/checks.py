@@ -1,5 +1,6 @@
 """Graded stages of lesson 3. References: the leapfrog stability limit of a damped oscillator,
-the contact modes' frequencies (DESIGN.md, "Reference results"), and the blow-up threshold of a
+the contact modes' frequencies (normal sqrt(k_n/m*), tangential on a free disk
+sqrt(3 k_t/m)), and the blow-up threshold of a
 grain squeezed between two walls, an oscillator of stiffness 2 k_n: dt_c = 2 / sqrt(2 k_n / m)."""
 import math
 

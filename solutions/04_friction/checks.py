@@ -1,7 +1,7 @@
 """Graded stages of lesson 4. References: Coulomb's law for the tangential spring (an
 independent numpy implementation of the rule), the sliding disk on an incline
 a = g (sin θ - μ cos θ), α = 2 μ g cos θ / r, and the rigid-body oblique impact in gross sliding
-Δv_t = μ (1+e) v_n, Δ(ω r) = 2 μ (1+e) v_n (DESIGN.md, "Reference results")."""
+Δv_t = μ (1+e) v_n, Δ(ω r) = 2 μ (1+e) v_n (impulse balance of a disk, I = m r²/2)."""
 import math
 
 import numpy as np

@@ -1,5 +1,5 @@
 """Graded stages of lesson 5. References: the rigid disk on an incline (rolls when
-mu >= tan θ / 3 with a = 2/3 g sin θ, DESIGN.md "Reference results"), with a rolling-resistance
+mu >= tan θ / 3 with a = 2/3 g sin θ, from I = m r²/2), with a rolling-resistance
 moment mu_roll r N: a = 2/3 g (sin θ - mu_roll cos θ), and on flat ground a constant
 deceleration 2/3 mu_roll g, stopping distance 3 v0^2 / (4 mu_roll g)."""
 import math
