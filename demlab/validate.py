@@ -328,6 +328,8 @@ def speed_scale(scene) -> float:
     u = float(np.max(np.linalg.norm(scene.v, axis=1), initial=0.0))
     for w in scene.walls:
         u = max(u, float(np.hypot(*w.velocity)))
+        if getattr(w, "oscillating", False):     # the top speed of x0 + A sin(2 pi f t)
+            u = max(u, 2.0 * math.pi * w.frequency * float(np.hypot(*w.amplitude)))
     g = float(np.hypot(*scene.run.gravity))
     if g > 0:
         lo, hi = scene.x.min(axis=0), scene.x.max(axis=0)

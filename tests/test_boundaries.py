@@ -347,3 +347,41 @@ def test_domain_round_trips_through_the_scene_file():
     s = Scene(x=[[1.0, 1.0]], r=[0.5], domain=Domain(periodic_x=(0.0, 8.0), periodic_y=(-1.0, 7.0)))
     again = Scene.from_toml_string(s.to_toml_string())
     assert again.domain == s.domain
+
+
+# --------------------------------------------------------------------------------------------
+# servo-controlled walls
+
+def test_a_servo_wall_holds_its_target_stress_and_the_floor_carries_the_same():
+    """A loose sample (fraction 0.45) between four walls, no gravity, frictionless grains: the top
+    wall, servo-controlled, comes down at its speed limit, then holds the target. At rest the floor
+    must carry the same force (Newton's third law through the sample: frictionless side walls take
+    no vertical load), measured independently of the servo's own reading."""
+    from demlab.packing import pack
+    from demlab.servo import ServoWall
+    p = pack("random", fraction=0.45, radius=[0.4, 0.6], box=[0.0, 0.0, 12.0, 12.0], seed=1)
+    walls = [Wall.line((0.0, 0.0), (0.0, 1.0)), Wall.line((0.0, 0.0), (1.0, 0.0)),
+             Wall.line((12.0, 0.0), (-1.0, 0.0)), Wall.line((0.0, 12.0), (0.0, -1.0))]
+    s = Scene(x=p.x, r=p.r, contact=Contact(kn=1.0e4, restitution=0.3), walls=walls,
+              run=Run(gravity=(0.0, 0.0), dt_factor=0.1, duration=1.0))
+    with Simulation(s) as sim:
+        servo = ServoWall(sim, 3, target=50.0, length=12.0, gain=0.01, max_speed=0.5, every=50)
+        rec = servo.run(20.0).arrays()
+        floor = -float(sim.wall_forces()[0] @ np.array([0.0, 1.0])) / 12.0
+    late = rec["t"] > 17.0
+    assert np.all(np.abs(rec["stress"][late] - 50.0) < 1.0)
+    assert np.all(np.abs(rec["velocity"][late]) < 0.01)
+    assert np.max(np.abs(rec["velocity"])) == pytest.approx(0.5)        # the speed limit held while far
+    assert rec["strain"][-1] < -0.2                                     # compressed (travel / 12)
+    np.testing.assert_allclose(rec["strain"], -rec["position"] / 12.0)
+    assert floor == pytest.approx(50.0, rel=0.03)
+
+
+def test_servo_refuses_bad_settings():
+    from demlab.servo import ServoWall
+    s = one_grain((0.0, 0.5), [Wall.line((0.0, 0.0), (0.0, 1.0)), Wall.circle((0.0, 0.0), 5.0)])
+    with Simulation(s) as sim:
+        with pytest.raises(SceneError, match="line wall"):
+            ServoWall(sim, 1, target=1.0, length=1.0, gain=0.1, max_speed=1.0)
+        with pytest.raises(SceneError, match="gain"):
+            ServoWall(sim, 0, target=1.0, length=1.0, gain=-0.1, max_speed=1.0)
