@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from demlab import Contact, Run, Scene, Simulation, Wall
-from demlab.errors import FaultError, StabilityError
+from demlab.errors import FaultError, SceneError, StabilityError
 
 KN, R0, G = 1.0e4, 0.5, 9.81
 M = math.pi * R0 ** 2
@@ -125,8 +125,11 @@ def test_a_fast_grain_below_the_tunnel_limit_bounces():
     assert 0.5 * vy ** 2 + G * s["x"][1, 1] == pytest.approx(0.5 * 10.0 ** 2 + G * 3.0, rel=1e-3)
 
 
-def test_a_grain_far_outside_the_grid_is_a_fault():
-    """The grid hashes cells of 32-bit coordinates: a grain beyond them is reported, not wrapped."""
+def test_a_grain_far_outside_the_grid_is_refused_before_the_run():
+    """The grid hashes cells of 32-bit coordinates: a grain beyond half their range is refused up
+    front, naming the grain and the fix, not wrapped onto another cell. (The engine's own guard,
+    Halt.FAR, stays for a grain that would travel there during a run; with half the range kept as
+    room and the tunnelling check capping a step at r/2, no short run can reach it.)"""
     x = [[0.0, 1.0], [1.0e12, 1.0]]
-    with pytest.raises(FaultError, match="grain 1"):
+    with pytest.raises(SceneError, match=r"grain 1 .*beyond the grid's reach.*fix: .*sap"):
         Simulation(grain(x, [[0.0, 0.0], [0.0, 0.0]], 1e-4))
