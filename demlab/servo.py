@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 import numpy as np
 
+from . import validate
 from .errors import SceneError
 
 
@@ -75,7 +76,11 @@ class ServoWall:
     def run(self, duration: float) -> ServoRecord:
         """Advance `duration`, correcting the wall's velocity after every chunk; returns the record."""
         sim = self.sim
-        steps = int(round(duration / sim.dt))
+        if not (isinstance(duration, (int, float)) and not isinstance(duration, bool) and math.isfinite(duration)
+                and duration > 0):
+            raise SceneError(f"servo run duration = {duration!r}: it must be a positive, finite time; fix: e.g. "
+                             f"servo.run(1.0)")
+        steps = validate.run_length(sim.scene, sim.dt, duration=float(duration))
         done = 0
         while done < steps:
             k = min(self.every, steps - done)

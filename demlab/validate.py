@@ -5,7 +5,7 @@ Importing this module imports neither Taichi nor the engine, so a bad scene file
 fraction of a second. Each refusal is a SceneError naming the field, the value and the fix.
 
 To add a key: one line in SCHEMA (its kind, its range, the fix shown to the user) and the field
-in the dataclass or reader that stores it (tests/test_validate.py checks the two agree).
+in the dataclass or reader that stores it (tests/test_fuzz.py checks the two agree).
 
 Kinds: "number" (a finite real, never a bool or a string), "integer" (a whole number; 1e3 is
 accepted, inf and 2.5 are not), "bool", "name" (one of `choices`; with `objects`, a Python object

@@ -64,6 +64,10 @@ def test_lammps_export_refuses_what_it_cannot_write(tmp_path):
         s = Scene(x=[[0.0, 0.0]], r=[0.5], walls=[wall], run=Run(steps=10, dt=1e-4))
         with pytest.raises(SceneError, match=r"walls\[0\]: .*not exported to LAMMPS"):
             export_lammps(s, tmp_path / "out")
+    periodic = Scene(x=[[1.0, 1.0]], r=[0.5], domain={"periodic_x": [0.0, 10.0]}, run=Run(steps=10, dt=1e-4))
+    with pytest.raises(SceneError, match=r"domain: a periodic cell .*fix"):
+        export_lammps(periodic, tmp_path / "out")
+    assert not (tmp_path / "out").exists(), "refused before anything is written"
 
 
 def test_pose_and_velocity_of_a_turning_shaken_segment():
@@ -385,3 +389,7 @@ def test_servo_refuses_bad_settings():
             ServoWall(sim, 1, target=1.0, length=1.0, gain=0.1, max_speed=1.0)
         with pytest.raises(SceneError, match="gain"):
             ServoWall(sim, 0, target=1.0, length=1.0, gain=-0.1, max_speed=1.0)
+        servo = ServoWall(sim, 0, target=1.0, length=1.0, gain=0.1, max_speed=1.0)
+        for bad in (float("nan"), -1.0, 0.0, "1.0"):
+            with pytest.raises(SceneError, match="servo run duration.*fix"):
+                servo.run(bad)

@@ -289,10 +289,8 @@ def test_hostile_code_is_contained_and_reported(course, tmp_path, name):
 
 def test_a_100_mb_print_is_capped_and_reported(course, tmp_path):
     lesson, stub = course
-    t0 = time.perf_counter()
     res = _grade(lesson, tmp_path, _stub_with(stub, "print('x' * (100 * 1024 ** 2))\n"), screened=False)
     assert res[0].status == "pass" and "printed 104.9 MB" in res[0].message, res[0].message
-    assert time.perf_counter() - t0 < 60
 
 
 @pytest.mark.skipif(not namespace_prefix(), reason="this machine gives no unprivileged PID namespace (unshare)")

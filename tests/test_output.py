@@ -330,3 +330,32 @@ def test_vtk_without_meshio_says_how_to_install_it_before_compiling(tmp_path, mo
     err = capsys.readouterr().err
     assert "meshio" in err and "pip install 'demlab[vtk]'" in err
     assert not (tmp_path / "out" / "summary.json").exists()
+
+
+def test_a_periodic_cell_is_written_as_one(tmp_path):
+    """Two grains touching across the boundary x = 0 / 10 of a periodic cell: the dump declares
+    x periodic with the cell's bounds, and the force chain joins the first grain to the partner's
+    nearest image (a line 0.9 long, not one across the cell)."""
+    from demlab import Simulation
+    from demlab.output.dump import DumpWriter
+    from demlab.output.frame import Frame
+    from demlab.output.vtk import VTKSeries
+    s = Scene(x=[[0.3, 1.0], [9.4, 1.0]], r=[0.5, 0.5], contact=Contact(kn=1e4, restitution=0.5),
+              domain={"periodic_x": [0.0, 10.0]}, run=Run(dt=1e-4, steps=1))
+    with Simulation(s) as sim:
+        frame = Frame.of(sim)
+        with DumpWriter(str(tmp_path / "cell.dump")) as dump:
+            dump.add(frame)
+        series = VTKSeries(str(tmp_path / "vtk"))
+        series.add(sim)
+        series.close()
+    text = (tmp_path / "cell.dump").read_text().splitlines()
+    k = text.index(next(ln for ln in text if ln.startswith("ITEM: BOX BOUNDS")))
+    assert text[k] == "ITEM: BOX BOUNDS pp ff pp"
+    assert [float(v) for v in text[k + 1].split()] == [0.0, 10.0]
+    _, files = read_pvd(str(tmp_path / "vtk" / "contacts.pvd"))
+    c = read_vtu(files[-1])
+    (cell,) = [cl for cl, kind in zip(c["cells"], c["cell"]["kind"]) if kind == 0]
+    a, b = c["points"][cell[0], :2], c["points"][cell[1], :2]
+    assert np.linalg.norm(b - a) == pytest.approx(0.9, abs=1e-12)
+    np.testing.assert_allclose(c["cell"]["normal"][0, :2], [-1.0, 0.0], atol=1e-12)   # from grain 0 to the image at -0.6

@@ -40,7 +40,9 @@ class CoulombSpring(SubModel):
         cap = mu * ti.max(f_n, 0.0)
         if ti.abs(ft) > cap:
             ft = cap if ft > 0 else -cap
-            dt_new = -(ft + gamma_t * v_t) / kt
+            dt_new = 0.0     # Mindlin's k_t is 0 at delta_n = 0: no spring left to stretch
+            if kt > 0.0:
+                dt_new = -(ft + gamma_t * v_t) / kt
         return ft, dt_new
 
     @ti.func

@@ -291,6 +291,12 @@ def export_lammps(scene, outdir, *, pair: str = "granular", dump_every: int | No
     if pair not in ("granular", "hooke"):
         raise SceneError(f"pair = {pair!r}; fix: \"granular\" (pair_style granular) or \"hooke\" (gran/hooke/history)")
     run = scene.run
+    if scene.domain.any:
+        # the deck's box is shrink-wrapped around the grains (boundary m m p): a periodic cell would
+        # silently become a closed one
+        raise SceneError(f"domain: a periodic cell (periodic_x = {scene.domain.periodic_x}, periodic_y = "
+                         f"{scene.domain.periodic_y}) is not written by this export; fix: export the scene without "
+                         f"[domain], or write LAMMPS' `boundary p ...` and box by hand")
     if run.integrator not in INTEGRATORS_OK:
         raise SceneError(
             f"run.integrator = {run.integrator!r} has no LAMMPS counterpart (fix nve/sphere is velocity Verlet, the "

@@ -53,8 +53,9 @@ class DumpWriter:
         table = np.column_stack([np.arange(1, n + 1), 1 + fixed, f.x[:, 0], f.x[:, 1], zeros, f.r, f.v[:, 0], f.v[:, 1],
                                  zeros, zeros, zeros, f.omega, mass, f.contact_count()])
         out = self._file
+        px, py = ("pp" if periodic else "ff" for periodic in f.periodic())
         out.write(f"ITEM: TIME\n{float(f.t)!r}\nITEM: TIMESTEP\n{int(f.step)}\nITEM: NUMBER OF ATOMS\n{n}\n"
-                  f"ITEM: BOX BOUNDS ff ff pp\n{lo[0]!r} {hi[0]!r}\n{lo[1]!r} {hi[1]!r}\n-0.5 0.5\n"
+                  f"ITEM: BOX BOUNDS {px} {py} pp\n{lo[0]!r} {hi[0]!r}\n{lo[1]!r} {hi[1]!r}\n-0.5 0.5\n"
                   f"ITEM: ATOMS {' '.join(COLUMNS)}\n")
         np.savetxt(out, table, fmt=["%d", "%d"] + ["%.17g"] * 11 + ["%d"])
         out.flush()

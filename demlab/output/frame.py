@@ -16,7 +16,8 @@ class Frame:
     indices i < j with fn, ft (c,) (normal force, > 0 in compression, and tangential force on
     the first grain along t = n rotated by +90 degrees, n from i to j, as Simulation.contacts());
     wall_pairs (w, 2) (grain, wall index) with wall_fn, wall_ft (w,); walls: Wall objects where
-    they are at this instant. Units: those of the scene (length, time, mass)."""
+    they are at this instant; domain: the scene's Domain (periodic directions) or None. Units: those
+    of the scene (length, time, mass)."""
 
     t: float
     step: int
@@ -33,6 +34,7 @@ class Frame:
     wall_fn: np.ndarray = field(default_factory=lambda: np.zeros(0))
     wall_ft: np.ndarray = field(default_factory=lambda: np.zeros(0))
     walls: list = field(default_factory=list)
+    domain: object = None
 
     @classmethod
     def of(cls, sim) -> "Frame":
@@ -43,7 +45,8 @@ class Frame:
                    fn=np.asarray(ct["fn"], float), ft=np.asarray(ct["ft"], float),
                    wall_pairs=np.asarray(ct.get("wall_pairs", np.zeros((0, 2))), np.int64).reshape(-1, 2),
                    wall_fn=np.asarray(ct.get("wall_fn", np.zeros(0)), float),
-                   wall_ft=np.asarray(ct.get("wall_ft", np.zeros(0)), float), walls=sim.walls_now())
+                   wall_ft=np.asarray(ct.get("wall_ft", np.zeros(0)), float), walls=sim.walls_now(),
+                   domain=sim.scene.domain)
 
     @property
     def n(self) -> int:
@@ -56,14 +59,35 @@ class Frame:
             count = count + np.bincount(self.wall_pairs[:, 0], minlength=self.n)
         return count.astype(np.int64)
 
+    def periodic(self) -> tuple[bool, bool]:
+        """Whether x and y are periodic directions."""
+        return (False, False) if self.domain is None else tuple(self.domain.periodic)
+
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """The box holding every grain and every finite wall: (low (2,), high (2,))."""
+        """The box holding every grain and every finite wall, the cell itself along a periodic
+        direction: (low (2,), high (2,))."""
         lo, hi = (self.x - self.r[:, None]).min(axis=0), (self.x + self.r[:, None]).max(axis=0)
         for w in self.walls:
             pts = wall_polyline(w, None)
             if pts is not None:
                 lo, hi = np.minimum(lo, pts.min(axis=0)), np.maximum(hi, pts.max(axis=0))
+        for k, periodic in enumerate(self.periodic()):
+            if periodic:
+                lo[k] = self.domain.low()[k]
+                hi[k] = lo[k] + self.domain.period()[k]
         return lo, hi
+
+    def partner_points(self) -> np.ndarray:
+        """(c, 2) where each pair's second grain stands as seen from the first: its position, or
+        across a periodic boundary its nearest image (a force chain drawn there, not across the cell)."""
+        if not len(self.pairs):
+            return np.zeros((0, 2))
+        i, j = self.pairs[:, 0], self.pairs[:, 1]
+        if not any(self.periodic()):
+            return self.x[j].copy()
+        d = self.x[j] - self.x[i]
+        return self.x[j] + np.round((self.domain.separation(d) - d) / np.where(self.domain.period() > 0,
+                                    self.domain.period(), 1.0)) * self.domain.period()   # whole periods: exact
 
 
 def wall_polyline(wall, bounds, segments: int = 128) -> np.ndarray | None:

@@ -105,8 +105,15 @@ class VTKSeries:
                                 point_data={k: np.ascontiguousarray(v) for k, v in data.items()})
 
     def _contacts(self, f: Frame):
-        points = [f.x]
-        lines = [f.pairs.reshape(-1, 2)]
+        # a pair's line joins its two grains' points; across a periodic boundary its second end is
+        # the partner's nearest image (a point of its own), so the contact is drawn where it acts
+        pairs = f.pairs.reshape(-1, 2).copy()
+        across = np.flatnonzero(np.any(f.partner_points() != f.x[pairs[:, 1]], axis=1)) if len(pairs) else \
+            np.zeros(0, np.int64)
+        points = [f.x, f.partner_points()[across]]
+        pairs[across, 1] = f.n + np.arange(len(across))
+        c = len(across)
+        lines = [pairs]
         second = [f.pairs[:, 1] if len(f.pairs) else np.zeros(0, np.int64)]
         keep = []
         for k, (g, w) in enumerate(f.wall_pairs):
@@ -115,7 +122,7 @@ class VTKSeries:
                 keep.append(k)
                 points.append(p[None, :])
         keep = np.asarray(keep, np.int64)
-        wall_lines = np.stack([f.wall_pairs[keep, 0], f.n + np.arange(len(keep))], 1) if len(keep) else \
+        wall_lines = np.stack([f.wall_pairs[keep, 0], f.n + c + np.arange(len(keep))], 1) if len(keep) else \
             np.zeros((0, 2), np.int64)
         lines.append(wall_lines)
         second.append(-1 - f.wall_pairs[keep, 1] if len(keep) else np.zeros(0, np.int64))

@@ -12,8 +12,8 @@ down through the flowing layer and gather in the core of the bed's circulation, 
 ones ride the surface and end at the periphery (the classic radial segregation of drums,
 Khakhar et al. 1997). ``segregation_index`` measures it.
 
-What to measure (tests/test_scenes.py does): ``dynamic_angle`` against Fr, and
-``segregation_index`` rising from about 0 (a mixed fill) as the drum turns.
+What to measure: ``dynamic_angle`` against Fr (not yet tested), and ``segregation_index`` rising
+from about 0 (a mixed fill) as the drum turns (tests/test_scenes.py, over three seeds).
 """
 from __future__ import annotations
 
