@@ -98,12 +98,15 @@ def test_sigint_to_a_running_process_stops_at_the_next_chunk(tmp_path):
 
 
 def test_a_second_ctrl_c_does_not_wait():
+    # the handler before is Python's default, or SIG_IGN when the test runner was started as a
+    # background job (a shell ignores SIGINT there): either way it is put back
+    before = signal.getsignal(signal.SIGINT)
     with StopOnInterrupt() as stop:
         os.kill(os.getpid(), signal.SIGINT)
         assert stop.requested
         with pytest.raises(KeyboardInterrupt):
             os.kill(os.getpid(), signal.SIGINT)
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert signal.getsignal(signal.SIGINT) is before
 
 
 def test_run_interrupted_is_a_keyboard_interrupt():
