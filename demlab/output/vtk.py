@@ -108,9 +108,9 @@ class VTKSeries:
         # a pair's line joins its two grains' points; across a periodic boundary its second end is
         # the partner's nearest image (a point of its own), so the contact is drawn where it acts
         pairs = f.pairs.reshape(-1, 2).copy()
-        across = np.flatnonzero(np.any(f.partner_points() != f.x[pairs[:, 1]], axis=1)) if len(pairs) else \
-            np.zeros(0, np.int64)
-        points = [f.x, f.partner_points()[across]]
+        partners = f.partner_points()
+        across = np.flatnonzero(np.any(partners != f.x[pairs[:, 1]], axis=1))
+        points = [f.x, partners[across]]
         pairs[across, 1] = f.n + np.arange(len(across))
         c = len(across)
         lines = [pairs]
