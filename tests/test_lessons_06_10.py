@@ -28,7 +28,7 @@ NO_ENGINE = {
     "06_algorithm": ["all-pairs forces", "energies", "prediction: energy error"],
     "07_neighbours": ["grid cells", "sweep and prune", "choice of n_v", "prediction: tests saved"],
     "08_initial_states": ["square grid", "hexagonal lattice", "random sequential addition",
-                          "polydisperse placement", "deposit", "prediction: grid fraction"],
+                          "polydisperse placement", "deposit", "potential minimisation", "prediction: grid fraction"],
     "09_compaction": ["coordination number", "prediction: floor pressure"],
     "10_granular_scenes": ["discharge rate", "Beverloo fit", "strong network", "angle of repose",
                            "prediction: rate ratio"],

@@ -5,6 +5,6 @@ grade comes from the instructor's checks, on cases drawn for each student).
 """
 from demlab.grading.public import self_check_stages
 
-GRADED = ['grid_packing', 'hex_lattice', 'rsa', 'rsa_polydisperse', 'drop_height', 'deposit', 'predict_grid_fraction']
+GRADED = ['grid_packing', 'hex_lattice', 'rsa', 'rsa_polydisperse', 'drop_height', 'deposit', 'contact_potential', 'relax', 'relaxed_deposit', 'predict_grid_fraction']
 ALLOWED = []
 STAGES = self_check_stages(GRADED, ALLOWED)

@@ -8,7 +8,9 @@ A simulation starts from grains that do not overlap. The lecture's geometric met
 - random placement (mise en place aléatoire, random sequential addition): draw a position, keep it
   if the grain overlaps no grain already placed; it saturates at 0.547 for equal disks; with
   several sizes, the largest first, the small ones filling the gaps left between them;
-- potential minimisation (minimisation de potentiel): drop each grain from above onto the pile.
+- potential minimisation (minimisation de potentiel): drop each grain from above onto the pile,
+  where it stops at its first contact, or, the lecture's local variant, where it then relaxes by a
+  descent method into the local minimum of its potential energy.
 
 Densities here are packing fractions: grain area over container area.
 """
@@ -86,6 +88,42 @@ def deposit(radii, width, seed=0):
     rng = np.random.default_rng(seed)
     radii = np.asarray(radii, float)
     raise NotImplementedError("drop the grains one by one, at random abscissas")
+
+
+def contact_potential(p, r, x_pile, r_pile, width, k_n):
+    """The potential energy of one grain of radius r at p = (x, y) (2,), and its gradient (2,):
+    U = y + (k_n / 2) sum delta_n^2, its weight m g = 1 for every grain, and a normal spring of
+    stiffness k_n (per unit weight) on each overlap delta_n > 0 (no term where delta_n <= 0) with
+    the pile disks (centres x_pile (m, 2), radii r_pile (m,)), the floor y = 0 and the walls x = 0
+    and x = width. -grad U is the net force on the grain: its weight and the springs' pushes.
+
+    Returns (U, grad): a float and an array (2,).
+    """
+    x_pile = np.asarray(x_pile, float).reshape(-1, 2)
+    r_pile = np.asarray(r_pile, float)
+    raise NotImplementedError("the grain's weight and one normal spring per overlap, with the pile disks, the floor and both walls")
+
+
+def relax(p, r, x_pile, r_pile, width, k_n, tol=1e-9, max_steps=100_000):
+    """The lecture's local potential minimisation: from p (2,), move the grain by steepest descent
+    of contact_potential, p <- p - (0.25 / k_n) grad U, the pile held fixed, until |grad U| < tol.
+    (The step is a quarter of 1 / k_n: a descent with a fixed step diverges when it exceeds
+    2 / (largest curvature of U), about 2 / (n k_n) with n contacts.)
+
+    Returns the final p (2,). Raise RuntimeError, with |grad U|, when max_steps steps do not reach tol.
+    """
+    raise NotImplementedError("walk downhill on the potential, a small fixed step at a time, until the slope vanishes")
+
+
+def relaxed_deposit(radii, width, k_n, seed=0):
+    """deposit's pile, each grain relaxed: dropped at a random abscissa (one rng.uniform(r, width - r)
+    per grain, in the given order, rng = np.random.default_rng(seed)), landing where drop_height says
+    on the grains placed before it, then relaxed from there into its local minimum, those grains
+    held fixed. Returns x (n, 2).
+    """
+    rng = np.random.default_rng(seed)
+    radii = np.asarray(radii, float)
+    raise NotImplementedError("deposit's pile, where each grain, once landed, slides downhill to rest before the next one falls")
 
 
 def predict_grid_fraction():

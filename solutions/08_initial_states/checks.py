@@ -297,6 +297,160 @@ def check_deposit(ex, rng):
                         f"{area / (width * top):.2f}: loose, grains stop at their first contact")
 
 
+def _potential(p, r, x_pile, r_pile, width, k_n):
+    """The check's own U and grad U (see contact_potential): weight 1, one spring per overlap."""
+    gx, gy, springs = 0.0, 1.0, 0.0
+    dx, dy = p[0] - x_pile[:, 0], p[1] - x_pile[:, 1]
+    dist = np.hypot(dx, dy)
+    for ddx, ddy, dd, rj in zip(dx[dist < r + r_pile], dy[dist < r + r_pile], dist[dist < r + r_pile],
+                                r_pile[dist < r + r_pile]):
+        delta = r + rj - dd
+        springs += delta * delta
+        gx -= k_n * delta * ddx / dd
+        gy -= k_n * delta * ddy / dd
+    for delta, (nx, ny) in ((r - p[1], (0.0, 1.0)), (r - p[0], (1.0, 0.0)), (p[0] + r - width, (-1.0, 0.0))):
+        if delta > 0:                         # a floor or wall spring pushes along its inward normal
+            springs += delta * delta
+            gx -= k_n * delta * nx
+            gy -= k_n * delta * ny
+    return p[1] + 0.5 * k_n * springs, np.array([gx, gy])
+
+
+def _landing(xc, r, x_pile, r_pile):
+    """Where a disk dropped at xc first touches the floor or a pile disk (the check's own drop_height)."""
+    y = r
+    for (xj, yj), rj in zip(x_pile, r_pile):
+        if abs(xc - xj) < r + rj:
+            y = max(y, yj + math.sqrt((r + rj) ** 2 - (xc - xj) ** 2))
+    return y
+
+
+def _descend(p, r, x_pile, r_pile, width, k_n, tol=1e-9, max_steps=200_000):
+    """The check's own steepest descent with relax's step 0.25 / k_n; only the pile disks the grain
+    can reach on its way are kept (it moves at most `reach` before they are looked at again)."""
+    p = np.array(p, float)
+    reach = 4.0 * r
+    for _ in range(max_steps // 50):
+        near = np.hypot(*(x_pile - p).T) < r + r_pile + reach if len(r_pile) else np.zeros(0, bool)
+        xs, rs = x_pile[near], r_pile[near]
+        start = p.copy()
+        for _ in range(50):
+            _, g = _potential(p, r, xs, rs, width, k_n)
+            if math.hypot(g[0], g[1]) < tol:
+                return p, True
+            p -= (0.25 / k_n) * g
+        if np.hypot(*(p - start)) > reach:
+            return p, False                   # cannot happen with |grad| <~ 1 + contacts: kept as a guard
+    return p, False
+
+
+def _is_minimum(p, r, x_pile, r_pile, width, k_n, tol):
+    """|grad U| below tol and U no lower a small step away in any of 16 directions."""
+    u, g = _potential(p, r, x_pile, r_pile, width, k_n)
+    if math.hypot(g[0], g[1]) > tol:
+        return False
+    eps = 1e-4
+    return all(_potential(p + eps * np.array([math.cos(a), math.sin(a)]), r, x_pile, r_pile, width, k_n)[0]
+               >= u - 1e-12 for a in np.linspace(0.0, 2 * math.pi, 16, endpoint=False))
+
+
+def check_relaxation(ex, rng):
+    k_n = float(rng.uniform(60.0, 200.0))
+    width = 10.0
+    pile = np.array([[2.0, 1.0], [4.0 + float(rng.uniform(0.6, 1.4)), 1.0], [7.5, 0.6]])
+    rp = np.array([1.0, 1.0, 0.6])
+    # the energy and its gradient: free, on one disk, against the floor and a wall, in a corner of two disks
+    gap = pile[1, 0] - pile[0, 0]
+    points = [((8.5, 5.0), 0.5, "a grain touching nothing"),
+              ((2.3, 2.0 + 0.9), 1.0, "a grain pressed into one pile disk"),
+              ((0.45, 0.4), 0.5, "a grain pressed into the floor and the left wall"),
+              ((9.6, 0.9), 0.5, "a grain pressed into the right wall and the floor"),
+              ((pile[0, 0] + gap / 2, 1.0 + math.sqrt(max(4.0 - gap * gap / 4, 0.0)) - 0.05), 1.0,
+               "a grain pressed between two pile disks")]
+    for q, r, what in points:
+        q = np.array(q) + rng.uniform(-0.02, 0.02, 2)
+        out = ex.contact_potential(q, r, pile, rp, width, k_n)
+        if not (isinstance(out, tuple) and len(out) == 2):
+            raise AssertionError("contact_potential must return a pair (U, grad)")
+        got_u, got_g = float(out[0]), np.asarray(out[1], float).reshape(-1)
+        want_u, want_g = _potential(q, r, pile, rp, width, k_n)
+        if got_g.shape != (2,) or not np.all(np.isfinite(got_g)) or not math.isfinite(got_u):
+            return Result(False, f"contact_potential returned grad {got_g.tolist()}: expected 2 finite numbers")
+        if abs(got_u - want_u) > 1e-9 * (1 + abs(want_u)) or np.max(np.abs(got_g - want_g)) > 1e-9 * (1 + k_n):
+            push = want_g - np.array([0.0, 1.0])
+            if np.allclose(got_g, np.array([0.0, 1.0]) - push, atol=1e-9 * k_n) and np.any(push != 0):
+                why = ("the springs' term has the wrong sign: a spring pushes the grain out of the overlap, "
+                       "so -grad U points away from what it overlaps")
+            elif abs(got_u - want_u) < 1e-9 * (1 + abs(want_u)):
+                why = "U is right but not its gradient: differentiate each spring term along its normal"
+            else:
+                why = ("the weight gives y; each overlap delta_n > 0, with a disk, the floor or a wall, adds "
+                       "k_n delta_n^2 / 2")
+            return Result(False, f"for {what} at {q.round(3).tolist()} (radius {r}, k_n = {k_n:.4g}), "
+                                 f"contact_potential gives U = {got_u:.8g}, grad = {got_g.round(6).tolist()}; expected "
+                                 f"U = {want_u:.8g}, grad = {want_g.round(6).tolist()}: {why}")
+    # a grain landing on the flank of a disk slides down to where its weight and the springs balance
+    starts = [(pile[0, 0] + float(rng.uniform(0.2, 0.8)), 1.0, "rolls into the groove between the two big disks"),
+              (pile[0, 0] - float(rng.uniform(0.2, 0.6)), 0.8, "rolls into the corner of the left wall and the first disk"),
+              (pile[2, 0] - float(rng.uniform(0.1, 0.3)), 0.35, "rolls into the groove between two disks of different size")]
+    for xc, r, what in starts:
+        start = np.array([xc, _landing(xc, r, pile, rp)])
+        want, ok = _descend(start, r, pile, rp, width, k_n)
+        given = start.copy()
+        got = np.asarray(ex.relax(given, r, pile, rp, width, k_n), float).reshape(-1)
+        if got.shape != (2,) or not np.all(np.isfinite(got)):
+            return Result(False, f"relax returned {got.tolist()}: expected a position, 2 finite numbers")
+        if not np.array_equal(given, start):
+            return Result(False, f"relax changed the array p it was given, from {start.round(4).tolist()} to "
+                                 f"{given.round(4).tolist()}: the caller's start is not yours to move; work on a copy")
+        slope = float(np.hypot(*_potential(got, r, pile, rp, width, k_n)[1]))
+        if slope > 2e-9:
+            return Result(False, f"a grain of radius {r} landing at {start.round(4).tolist()}, which {what}, stops at "
+                                 f"{got.round(6).tolist()}, where |grad U| = {slope:.3g}, above tol = 1e-9: does the "
+                                 f"stopping test take the length of the whole gradient, both components?")
+        if np.max(np.abs(got - want)) > 1e-6:
+            if np.max(np.abs(got - start)) < 1e-9:
+                why = "it did not move: relax must walk downhill from the landing point until |grad U| < tol"
+            elif _is_minimum(got, r, pile, rp, width, k_n, 1e-6):
+                why = ("that is a minimum, but not the one the descent from this start reaches: is every step "
+                       "p - (0.25 / k_n) grad U, from the given p?")
+            else:
+                why = (f"there |grad U| = {np.hypot(*_potential(got, r, pile, rp, width, k_n)[1]):.3g}, not a minimum: "
+                       f"does the descent stop only when |grad U| < tol, and step against the gradient?")
+            return Result(False, f"a grain of radius {r} landing at {start.round(4).tolist()}, which {what}, relaxes "
+                                 f"to {got.round(6).tolist()}; expected {want.round(6).tolist()} (k_n = {k_n:.4g}): {why}")
+    try:
+        ex.relax(np.array([pile[0, 0] + 0.5, _landing(pile[0, 0] + 0.5, 1.0, pile, rp)]), 1.0, pile, rp,
+                 width, k_n, 1e-9, 3)
+    except RuntimeError:
+        pass
+    else:
+        return Result(False, "relax returned after max_steps = 3 steps far from any minimum: raise RuntimeError "
+                             "(with |grad U|) when max_steps steps do not reach tol")
+    # the pile: each grain where the descent from its own landing point takes it, on the grains before it
+    radii = rng.uniform(0.3, 0.6, 50)
+    width, seed = float(rng.uniform(6.0, 8.0)), int(rng.integers(1 << 30))
+    x = _array(ex.relaxed_deposit(radii, width, k_n, seed), len(radii))
+    draw = np.random.default_rng(seed)
+    for k, r in enumerate(radii):
+        xc = draw.uniform(r, width - r)
+        start = np.array([xc, _landing(xc, r, x[:k], radii[:k])])
+        want, _ = _descend(start, r, x[:k], radii[:k], width, k_n)
+        if np.max(np.abs(x[k] - want)) > 1e-6:
+            if np.max(np.abs(x[k] - start)) < 1e-9:
+                why = "it stayed where it landed: relax each grain from its landing point"
+            else:
+                why = ("is each grain dropped at its own draw rng.uniform(r, width - r), in order, landing on the grains "
+                       "placed before it (drop_height), then relaxed with those grains held fixed?")
+            return Result(False, f"grain {k} (radius {r:.3f}) of the relaxed deposit is at {x[k].round(6).tolist()}; "
+                                 f"dropped at x = {xc:.6f}, it lands at {start.round(6).tolist()} and relaxes to "
+                                 f"{want.round(6).tolist()} (k_n = {k_n:.4g}): {why}")
+    sticky = _array(ex.deposit(radii, width, seed), len(radii))
+    band = lambda y: float(np.sum(np.pi * radii ** 2 * ((y > 1.0) & (y < 3.0))) / (2.0 * width))
+    return Result(True, f"each grain rests in the local minimum its descent reaches; between y = 1 and 3 the relaxed "
+                        f"pile fills {band(x[:, 1]):.2f} of the area, the sticky one {band(sticky[:, 1]):.2f}")
+
+
 def check_prediction(ex):
     # radii uniform on [0.4, 0.6]: E[r^2] = 0.4^2 + 0.4 * 0.2 + 0.2^2 / 3 (integrated), pitch 1.2
     lo, hi = 0.4, 0.6
@@ -321,6 +475,8 @@ STAGES = [
           description="rsa_polydisperse: random placement of several sizes, largest first"),
     Stage("deposit", 3, check_deposit, time_limit=60,
           description="drop_height and deposit: grains stop on the floor or on the pile"),
+    Stage("potential minimisation", 3, check_relaxation, time_limit=120,
+          description="contact_potential, relax and relaxed_deposit: each grain slides into a local minimum"),
     Stage("prediction: grid fraction", 1, check_prediction, time_limit=20,
           description="predict_grid_fraction: how full a square grid of polydisperse grains is"),
 ]
@@ -335,4 +491,7 @@ WRONG = {
     "smallest_first.py": ["polydisperse placement"],
     "rsa_box_edges.py": ["polydisperse placement"],
     "prediction_equal_disks.py": ["prediction: grid fraction"],
+    "relax_stays_landed.py": ["potential minimisation"],
+    "potential_no_walls.py": ["potential minimisation"],
+    "springs_pull.py": ["potential minimisation"],
 }

@@ -8,7 +8,9 @@ A simulation starts from grains that do not overlap. The lecture's geometric met
 - random placement (mise en place aléatoire, random sequential addition): draw a position, keep it
   if the grain overlaps no grain already placed; it saturates at 0.547 for equal disks; with
   several sizes, the largest first, the small ones filling the gaps left between them;
-- potential minimisation (minimisation de potentiel): drop each grain from above onto the pile.
+- potential minimisation (minimisation de potentiel): drop each grain from above onto the pile,
+  where it stops at its first contact, or, the lecture's local variant, where it then relaxes by a
+  descent method into the local minimum of its potential energy.
 
 Densities here are packing fractions: grain area over container area.
 """
@@ -177,6 +179,78 @@ def deposit(radii, width, seed=0):
     for k, r in enumerate(radii):
         xc = rng.uniform(r, width - r)
         x[k] = xc, drop_height(xc, r, x[:k], radii[:k])
+    return x
+    ### END SOLUTION
+
+
+def contact_potential(p, r, x_pile, r_pile, width, k_n):
+    """The potential energy of one grain of radius r at p = (x, y) (2,), and its gradient (2,):
+    U = y + (k_n / 2) sum delta_n^2, its weight m g = 1 for every grain, and a normal spring of
+    stiffness k_n (per unit weight) on each overlap delta_n > 0 (no term where delta_n <= 0) with
+    the pile disks (centres x_pile (m, 2), radii r_pile (m,)), the floor y = 0 and the walls x = 0
+    and x = width. -grad U is the net force on the grain: its weight and the springs' pushes.
+
+    Returns (U, grad): a float and an array (2,).
+    """
+    x_pile = np.asarray(x_pile, float).reshape(-1, 2)
+    r_pile = np.asarray(r_pile, float)
+    # HINT: the grain's weight and one normal spring per overlap, with the pile disks, the floor and both walls
+    # HINT 2: a disk overlaps the grain by delta_n = r + r_j - |p - x_j| when that is positive; the floor by r - y, the walls by r - x and x + r - width
+    # HINT 3: grad U = (0, 1) - k_n sum_j delta_j (p - x_j) / |p - x_j| + k_n (delta_right - delta_left, -delta_floor).
+    ### BEGIN SOLUTION
+    p = np.asarray(p, float)
+    d = p - x_pile
+    dist = np.sqrt(np.einsum("ij,ij->i", d, d))
+    delta = np.maximum(0.0, r + r_pile - dist)
+    floor, left, right = max(0.0, r - p[1]), max(0.0, r - p[0]), max(0.0, p[0] + r - width)
+    energy = p[1] + 0.5 * k_n * (np.sum(delta ** 2) + floor ** 2 + left ** 2 + right ** 2)
+    on = delta > 0
+    grad = np.array([0.0, 1.0]) - k_n * np.sum((delta[on] / dist[on])[:, None] * d[on], axis=0)
+    grad += k_n * np.array([right - left, -floor])
+    return float(energy), grad
+    ### END SOLUTION
+
+
+def relax(p, r, x_pile, r_pile, width, k_n, tol=1e-9, max_steps=100_000):
+    """The lecture's local potential minimisation: from p (2,), move the grain by steepest descent
+    of contact_potential, p <- p - (0.25 / k_n) grad U, the pile held fixed, until |grad U| < tol.
+    (The step is a quarter of 1 / k_n: a descent with a fixed step diverges when it exceeds
+    2 / (largest curvature of U), about 2 / (n k_n) with n contacts.)
+
+    Returns the final p (2,). Raise RuntimeError, with |grad U|, when max_steps steps do not reach tol.
+    """
+    # HINT: walk downhill on the potential, a small fixed step at a time, until the slope vanishes
+    # HINT 2: each step moves p against the gradient of contact_potential, by 0.25 / k_n times it
+    # HINT 3: p = p - (0.25 / k_n) grad, with grad from contact_potential at the current p; stop when hypot(grad) < tol.
+    ### BEGIN SOLUTION
+    p = np.array(p, float)
+    step = 0.25 / k_n
+    for _ in range(max_steps):
+        _, grad = contact_potential(p, r, x_pile, r_pile, width, k_n)
+        if math.hypot(grad[0], grad[1]) < tol:
+            return p
+        p -= step * grad
+    raise RuntimeError(f"relax: |grad U| = {math.hypot(grad[0], grad[1]):.3g} after {max_steps} steps, above "
+                       f"tol = {tol:g}")
+    ### END SOLUTION
+
+
+def relaxed_deposit(radii, width, k_n, seed=0):
+    """deposit's pile, each grain relaxed: dropped at a random abscissa (one rng.uniform(r, width - r)
+    per grain, in the given order, rng = np.random.default_rng(seed)), landing where drop_height says
+    on the grains placed before it, then relaxed from there into its local minimum, those grains
+    held fixed. Returns x (n, 2).
+    """
+    rng = np.random.default_rng(seed)
+    radii = np.asarray(radii, float)
+    # HINT: deposit's pile, where each grain, once landed, slides downhill to rest before the next one falls
+    # HINT 2: the landing point of drop_height is the start of relax, the grains already placed its fixed pile
+    # HINT 3: per grain: xc = rng.uniform(r, width - r); x[k] = relax((xc, drop_height(xc, r, x[:k], radii[:k])), r, x[:k], radii[:k], width, k_n).
+    ### BEGIN SOLUTION
+    x = np.zeros((len(radii), 2))
+    for k, r in enumerate(radii):
+        xc = rng.uniform(r, width - r)
+        x[k] = relax((xc, drop_height(xc, r, x[:k], radii[:k])), r, x[:k], radii[:k], width, k_n)
     return x
     ### END SOLUTION
 
