@@ -155,8 +155,19 @@ def _t_contact(r, kn):
     return math.pi * math.sqrt(0.5 * m / kn)
 
 
-def check_elastic_box(ex, rng):
+def _engine_box(x, v, r, L, dt, steps, gamma):
+    """demlab's engine on the same box (four line walls, brute-force detection): its state after `steps`."""
     from demlab import Contact, Run, Scene, Simulation, Wall
+    walls = [Wall.line((0, 0), (1, 0)), Wall.line((L, 0), (-1, 0)), Wall.line((0, 0), (0, 1)),
+             Wall.line((0, L), (0, -1))]
+    scene = Scene(x=x, r=r, v=v, density=1.0, contact=Contact(kn=KN, gamma_n=gamma), walls=walls,
+                  run=Run(dt=dt, broadphase="brute"))
+    with Simulation(scene) as sim:
+        sim.step(steps)
+        return sim.state()
+
+
+def check_elastic_box(ex, rng):
     L = 6.0
     x, v, r, m = _box_grains(12, L, seed=int(rng.integers(1 << 30)))
     # grains 0 and 1 (lattice neighbours) start overlapping by 0.02: a_0 is not zero, so the first
@@ -164,14 +175,8 @@ def check_elastic_box(ex, rng):
     d = x[1] - x[0]
     x[1] = x[0] + d / np.linalg.norm(d) * (r[0] + r[1] - 0.02)
     dt = _t_contact(0.4, KN) / 40
-    walls = [Wall.line((0, 0), (1, 0)), Wall.line((L, 0), (-1, 0)), Wall.line((0, 0), (0, 1)),
-             Wall.line((0, L), (0, -1))]
     steps = 300
-    scene = Scene(x=x, r=r, v=v, density=1.0, contact=Contact(kn=KN), walls=walls,
-                  run=Run(dt=dt, broadphase="brute"))
-    with Simulation(scene) as sim:
-        sim.step(steps)
-        ref = sim.state()
+    ref = _engine_box(x, v, r, L, dt, steps, gamma=None)
     out = _run(ex, x, v, r, m, 0.0, L, dt, steps, every=10)
     err = np.abs(np.asarray(out["x"]) - ref["x"]).max()
     if err > 1e-6:
@@ -217,6 +222,14 @@ def check_damped_box(ex, rng):
     dt = _t_contact(0.4, KN) / 40
     mstar = 0.5 * math.pi * 0.5 ** 2
     gamma = 2 * 0.3 * math.sqrt(mstar * KN)      # damping ratio about 0.3 for a mean pair
+    # the dashpots' velocity: the engine's v_k ~ v_(k-1/2) + a_(k-1) dt/2, step for step
+    ref = _engine_box(x, v, r, L, dt, 300, gamma=gamma)
+    out = _run(ex, x, v, r, m, gamma, L, dt, 300, every=10)
+    err = np.abs(np.asarray(out["x"]) - ref["x"]).max()
+    if err > 1e-6:
+        return Result(False, f"with dashpots, after 300 steps the positions differ from demlab's engine by up to "
+                             f"{err:.3g} (they agree without them): do the dashpots see v_k ~ v_(k-1/2) + a_(k-1) dt/2, "
+                             f"half a step of the last acceleration, not v_(k-1/2) nor a whole step?")
     out = _run(ex, x, v, r, m, gamma, L, dt, 3000, every=10)
     K, E, D = (np.asarray(out[k], float) for k in ("kinetic", "elastic", "dissipated"))
     E0 = K[0] + E[0]
@@ -272,4 +285,5 @@ WRONG = {
     "first_order_prediction.py": ["prediction: energy error"],
     "clipped_force.py": ["all-pairs forces", "damped box"],
     "no_first_half_kick.py": ["elastic box"],
+    "dashpots_half_step_late.py": ["damped box"],
 }
