@@ -115,6 +115,14 @@ def check_hex(ex):
         return Result(False, f"hex_lattice placed {len(x)} disks of radius {r} in the box {box}, expected {want} "
                              f"({rows} rows of {even} and {odd} alternately): does each row go on while a disk "
                              f"still fits, the last one touching the wall (a small margin against rounding)?")
+    # a box the lattice fills exactly, 9 disks wide and 7 rows tall, where rounding decides the last row
+    fit = (1.0, 2.0, 1.0 + 18 * r, 2.0 + 2 * r + 6 * math.sqrt(3) * r)
+    n_fit = len(_array(ex.hex_lattice(r, fit), what="hex_lattice in a box it fills exactly"))
+    if n_fit != 4 * 9 + 3 * 8:
+        return Result(False, f"in the box {tuple(round(c, 6) for c in fit)}, which 7 rows of 9 and 8 disks of radius {r} fill "
+                             f"exactly (the last ones touching the walls), hex_lattice placed {n_fit} disks, expected "
+                             f"{4 * 9 + 3 * 8}: does a row or a disk that just fits stay in, with a small margin "
+                             f"against rounding?")
     phi = len(x) * math.pi * r * r / ((box[2] - box[0]) * (box[3] - box[1]))
     # a finite box loses a strip along its walls: at most about a diameter's worth on each side
     if not (HEX * (1 - 4 * r / 30.0) <= phi <= HEX + 1e-9):
@@ -125,7 +133,7 @@ def check_hex(ex):
 
 
 def check_rsa(ex, rng):
-    radius, L, seed = 0.5, 30.0, int(rng.integers(1 << 30))
+    radius, L, seed = float(rng.uniform(0.4, 0.6)), 30.0, int(rng.integers(1 << 30))
     a = math.pi * radius ** 2 / L ** 2        # one attempt is this much dimensionless time
     attempts = int(round(100 / a))
     x, at = ex.rsa(radius, L, attempts, seed)
