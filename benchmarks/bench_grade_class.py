@@ -1,7 +1,7 @@
 """Time to grade a class: K submissions of one lesson graded as `demlab grade --class` does, and the
 time for a class of N extrapolated (per-student cost is flat: one child per student).
 
-    python benchmarks/bench_grade_class.py --lesson solutions/09_compaction --grade 6 --class-size 100 --jobs 2
+    python benchmarks/bench_grade_class.py --lesson solutions/11_contact_laws --grade 6 --class-size 100 --jobs 2
 
 Each submission is the solution with every @ti.func / function body made textually distinct (an
 unused local holding the student's number), so Taichi compiles each student's kernels afresh, as
@@ -40,7 +40,7 @@ def distinct(source: str, k: int) -> str:
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--lesson", default="solutions/09_compaction")
+    ap.add_argument("--lesson", default="solutions/11_contact_laws")
     ap.add_argument("--grade", type=int, default=6, help="submissions actually graded")
     ap.add_argument("--class-size", type=int, default=100, help="the class size to extrapolate to")
     ap.add_argument("--jobs", type=int, default=2)

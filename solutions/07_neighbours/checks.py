@@ -38,6 +38,9 @@ def _cases(rng):
     # a few big grains among many small ones: a cell must fit the largest diameter
     r = np.where(rng.random(500) < 0.05, 2.0, 0.3)
     out.append(("500 grains, 5% of radius 2 among radius 0.3", rng.uniform(-15, 15, (500, 2)), r, 0.2))
+    # a skin larger than a grain (a long refresh interval n_v): the search reaches well past contact
+    out.append(("300 grains, radii 0.3 to 0.6, skin 1.5", rng.uniform(-12, 12, (300, 2)), rng.uniform(0.3, 0.6, 300),
+                1.5))
     return out
 
 
@@ -156,10 +159,16 @@ def check_engine_grid(ex, rng):
 
 
 def check_interval(ex):
-    cases = [(1.0, 1e-3, 0.1), (2.5, 4e-4, 0.05), (0.3, 1e-3, 0.2), (10.0, 1e-5, 0.01)]
+    # the last case is safe only at n_v = 1, a rebuild at every step: a valid answer, not a refusal
+    cases = [(1.0, 1e-3, 0.1), (2.5, 4e-4, 0.05), (0.3, 1e-3, 0.2), (10.0, 1e-5, 0.01), (1.0, 1e-3, 3e-3)]
     for v, dt, skin in cases:
         want = math.floor(skin / (2 * v * dt) + 1e-9)
-        got = ex.safe_rebuild_interval(v, dt, skin)
+        try:
+            got = ex.safe_rebuild_interval(v, dt, skin)
+        except ValueError as exc:
+            return Result(False, f"v_max = {v}, dt = {dt}, skin = {skin}: safe_rebuild_interval refused ({exc}), "
+                                 f"expected n_v = {want}: 2 v_max dt = {2 * v * dt:g} fits {want} time(s) in the skin, "
+                                 f"so a rebuild every {want} step(s) is safe; refuse only when not even one is")
         if not isinstance(got, (int, np.integer)) or isinstance(got, bool):
             return Result(False, f"safe_rebuild_interval({v}, {dt}, {skin}) returned {got!r}: a number of steps, "
                                  f"a whole number (math.floor)")
