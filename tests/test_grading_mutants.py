@@ -90,6 +90,17 @@ def test_campaign_catches_and_lists_equivalents(lesson, capsys):
     assert rc == 0 and f"{n} of {n} non-equivalent mutants caught (100.0%)" in out and "equivalent" in out
 
 
+def test_a_campaign_in_two_processes_gives_the_same_verdicts_in_the_same_order(lesson, tmp_path):
+    (lesson / "checks.py").write_text(CHECKS.replace("for x in (3 * cap, -3 * cap, 0.5 * cap):",
+                                                     "for x in (3 * cap, 0.5 * cap):"))
+    alone = mutants.campaign(str(lesson))
+    seen = []
+    two = mutants.campaign(str(lesson), jobs=2, on_done=seen.append)
+    assert [(r.ident, r.caught, r.stage) for r in two] == [(r.ident, r.caught, r.stage) for r in alone]
+    assert sorted(r.ident for r in seen) == sorted(r.ident for r in two)
+    assert any(not r.caught for r in two) and any(r.caught for r in two)
+
+
 def test_a_survivor_is_reported_and_fails_the_exit_code(lesson, capsys):
     (lesson / "checks.py").write_text(CHECKS.replace("for x in (3 * cap, -3 * cap, 0.5 * cap):",
                                                      "for x in (3 * cap, 0.5 * cap):"))

@@ -4,7 +4,7 @@
     demlab grade --class SUBMISSIONS --lesson solutions/NN_topic --csv gradebook.csv [--jobs 2] [--json FILE]
                  [--shard K/N]       only every N-th student from the K-th (a batch job array's task K)
     demlab grade --merge SHARD.json [SHARD.json ...] --csv gradebook.csv [--json FILE]
-    demlab grade --mutants solutions/NN_topic [--sample N] [--seed S]
+    demlab grade --mutants solutions/NN_topic [--sample N] [--seed S] [--jobs N]
                  mutation testing of the lesson's checks (catch rate, survivors; exit 0 at >= 95 %)
 
 Exit code 0 only at full marks (for one lesson or all of them; for a class: every student).
@@ -108,7 +108,8 @@ def grade_main(argv=None) -> int:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("path", nargs="?", help="a lesson folder (with checks.py) or a folder of lesson folders")
     ap.add_argument("--json", metavar="FILE", help="write the results as JSON (for a course platform)")
-    ap.add_argument("--jobs", type=int, default=1, help="stages run at the same time (processes)")
+    ap.add_argument("--jobs", type=int, default=1, help="stages (with --class: students; with --mutants: "
+                                                        "mutants) graded at the same time, in as many processes")
     ap.add_argument("--stage", action="append", help="grade only this stage (repeatable)")
     ap.add_argument("--exercises", metavar="FILE", help="grade this exercises.py instead of the lesson's own")
     ap.add_argument("--class", dest="klass", metavar="SUBMISSIONS",
@@ -131,7 +132,9 @@ def grade_main(argv=None) -> int:
         from . import mutants
         if args.sample is not None and args.sample < 1:
             raise SceneError(f"grade --sample {args.sample}: give 1 or more")
-        return mutants.main(args.mutants, sample=args.sample, seed=args.seed)
+        if args.jobs < 1:
+            raise SceneError(f"grade --mutants --jobs {args.jobs}: give 1 or more")
+        return mutants.main(args.mutants, sample=args.sample, seed=args.seed, jobs=args.jobs)
     if args.jobs < 1:
         raise SceneError(f"grade: --jobs = {args.jobs}; fix: 1 or more")
     if args.klass:

@@ -199,10 +199,16 @@ def grade_mutant(lesson_folder, source, label="mutant") -> tuple[bool, str, str]
     return False, "", ""
 
 
+def _grade_mutant_task(task):
+    """grade_mutant for one (index, lesson folder, source) task, in a grader process of a pool."""
+    return grade_mutant(task[1], task[2])
+
+
 def campaign(lesson_folder, sample: int | None = None, seed: int = 0, include_wrong: bool = True,
-             on_done=None) -> list[MutantResult]:
+             on_done=None, jobs: int = 1) -> list[MutantResult]:
     """Grade the mutants of a lesson (a random sample of `sample` of them when given) and its
-    wrong/ answers; equivalent ones (listed by the instructor) are reported, not graded."""
+    wrong/ answers; equivalent ones (listed by the instructor) are reported, not graded. With
+    jobs > 1, that many mutants are graded at once, each in its own grader process."""
     lesson_folder = os.path.abspath(lesson_folder)
     solution = os.path.join(lesson_folder, "exercises.py")
     if not os.path.isfile(solution):
@@ -219,20 +225,25 @@ def campaign(lesson_folder, sample: int | None = None, seed: int = 0, include_wr
                          f"changed?): {sorted(unknown)[:3]}; fix: list them again from `--mutants` output")
     if sample is not None and sample < len(todo):
         todo = sorted(random.Random(seed).sample(todo, sample), key=lambda m: (m.line, m.ident))
-    out = []
-    for m in todo:
-        if m.ident in equivalent:
-            res = MutantResult(m.ident, m.description, False, equivalent[m.ident])
-        else:
-            caught, stage, msg = grade_mutant(lesson_folder, m.source)
-            res = MutantResult(m.ident, m.description, caught, "", stage, msg)
-        out.append(res)
+    from . import runner
+    slots = [None] * len(todo)              # the results in the mutants' order, whatever order they finish in
+
+    def done(task, verdict):
+        k = task[0]
+        slots[k] = MutantResult(todo[k].ident, todo[k].description, verdict[0], "", verdict[1], verdict[2])
         if on_done:
-            on_done(res)
+            on_done(slots[k])
+    for k, m in enumerate(todo):
+        if m.ident in equivalent:
+            slots[k] = MutantResult(m.ident, m.description, False, equivalent[m.ident])
+            if on_done:
+                on_done(slots[k])
+    tasks = [(k, lesson_folder, m.source) for k, m in enumerate(todo) if m.ident not in equivalent]
+    runner._run_parallel(tasks, max(1, int(jobs)), done, work=_grade_mutant_task)
+    out = slots
     wrong_dir = os.path.join(lesson_folder, "wrong")
     if include_wrong and os.path.isdir(wrong_dir):
         for name in sorted(f for f in os.listdir(wrong_dir) if f.endswith(".py")):
-            from . import runner
             results = runner.grade_submission(lesson_folder, os.path.join(wrong_dir, name), student="wrong")
             lost = [r for r in results if not r.ok]
             res = MutantResult(f"wrong/{name}", "the instructor's wrong answer", bool(lost), "",
@@ -264,14 +275,14 @@ def report(lesson, results, seconds) -> str:
     return "\n".join(lines)
 
 
-def main(path, sample=None, seed=0) -> int:
+def main(path, sample=None, seed=0, jobs=1) -> int:
     t0 = time.perf_counter()
 
     def progress(r):
         tag = "equivalent" if r.equivalent else ("caught by " + repr(r.stage) if r.caught else "SURVIVED")
         print(f"  {r.ident:60s} {tag}", flush=True)
 
-    results = campaign(path, sample=sample, seed=seed, on_done=progress)
+    results = campaign(path, sample=sample, seed=seed, on_done=progress, jobs=jobs)
     print(report(os.path.basename(os.path.abspath(path)), results, time.perf_counter() - t0))
     caught, n, rate = catch_rate(results)
     return 0 if rate >= 0.95 else 1

@@ -257,13 +257,15 @@ def _grade_task(task):
     return grade_submission(lesson, exercises, student=student_name, only_stages=names, threads=threads)
 
 
-def _run_parallel(tasks, jobs, on_result=None):
-    """grade_submission over tasks, `jobs` grader processes at once (the checks run in a process's
-    main thread: a check may run Taichi, which refuses other threads). Results in task order."""
+def _run_parallel(tasks, jobs, on_result=None, work=None):
+    """work (grade_submission by default) over tasks, `jobs` grader processes at once (the checks
+    run in a process's main thread: a check may run Taichi, which refuses other threads). `work`
+    is a module-level function (it is sent to the pool's processes). Results in task order."""
+    work = work or _grade_task
     if jobs <= 1 or len(tasks) <= 1:
         out = []
         for t in tasks:
-            out.append(_grade_task(t))
+            out.append(work(t))
             if on_result:
                 on_result(t, out[-1])
         return out
@@ -274,7 +276,7 @@ def _run_parallel(tasks, jobs, on_result=None):
     # each grader process dies with this one (and its sandboxed children with it): no orphans
     with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"),
                              initializer=die_with_parent, initargs=(os.getpid(),)) as pool:
-        futures = {pool.submit(_grade_task, t): k for k, t in enumerate(tasks)}
+        futures = {pool.submit(work, t): k for k, t in enumerate(tasks)}
         for fut in as_completed(futures):
             k = futures[fut]
             out[k] = fut.result()

@@ -149,6 +149,13 @@ def check_rsa(ex, rng):
         return Result(False, f"disk {k} is at {x[k].round(4).tolist()} but attempt {at[k]} drew "
                              f"{pts[at[k]].round(4).tolist()}: draw positions with rng.uniform(0, L, ...) from "
                              f"np.random.default_rng(seed), and keep a drawn position as it is")
+    # more disks than even the hexagonal packing holds must overlap; said before any pair search,
+    # which on such a cloud would list millions of pairs
+    n_max = HEX * L * L / (math.pi * radius ** 2)
+    if len(x) > n_max:
+        return Result(False, f"{len(x)} disks of radius {radius:.3f} kept in a {L:g} x {L:g} square, more than the "
+                             f"{n_max:.0f} the densest (hexagonal) packing holds: kept positions overlap; is every "
+                             f"attempt tested against the disks kept before it, with the distance 2 r?")
     tree = cKDTree(np.mod(x, L), boxsize=L)
     near = tree.query_pairs(2 * radius * (1 - 1e-9))
     if near:
