@@ -341,22 +341,19 @@ def _landing(xc, r, x_pile, r_pile):
 
 
 def _descend(p, r, x_pile, r_pile, width, k_n, tol=1e-9, max_steps=200_000):
-    """The check's own steepest descent with relax's step 0.25 / k_n; only the pile disks the grain
-    can reach on its way are kept (it moves at most `reach` before they are looked at again)."""
+    """The check's own steepest descent with relax's step 0.25 / k_n. Only the pile disks within 4 r
+    of reach are looked at, chosen again every 50 steps: a step moves the grain by 0.25 |grad U| / k_n,
+    a few hundredths of r, so 50 steps stay well within that reach."""
     p = np.array(p, float)
-    reach = 4.0 * r
     for _ in range(max_steps // 50):
-        near = np.hypot(*(x_pile - p).T) < r + r_pile + reach if len(r_pile) else np.zeros(0, bool)
+        near = np.hypot(*(x_pile - p).T) < r + r_pile + 4.0 * r
         xs, rs = x_pile[near], r_pile[near]
-        start = p.copy()
         for _ in range(50):
             _, g = _potential(p, r, xs, rs, width, k_n)
             if math.hypot(g[0], g[1]) < tol:
-                return p, True
+                return p
             p -= (0.25 / k_n) * g
-        if np.hypot(*(p - start)) > reach:
-            return p, False                   # cannot happen with |grad| <~ 1 + contacts: kept as a guard
-    return p, False
+    return p
 
 
 def _is_minimum(p, r, x_pile, r_pile, width, k_n, tol):
@@ -410,7 +407,7 @@ def check_relaxation(ex, rng):
               (pile[2, 0] - float(rng.uniform(0.1, 0.3)), 0.35, "rolls into the groove between two disks of different size")]
     for xc, r, what in starts:
         start = np.array([xc, _landing(xc, r, pile, rp)])
-        want, ok = _descend(start, r, pile, rp, width, k_n)
+        want = _descend(start, r, pile, rp, width, k_n)
         given = start.copy()
         got = np.asarray(ex.relax(given, r, pile, rp, width, k_n), float).reshape(-1)
         if got.shape != (2,) or not np.all(np.isfinite(got)):
@@ -450,7 +447,7 @@ def check_relaxation(ex, rng):
     for k, r in enumerate(radii):
         xc = draw.uniform(r, width - r)
         start = np.array([xc, _landing(xc, r, x[:k], radii[:k])])
-        want, _ = _descend(start, r, x[:k], radii[:k], width, k_n)
+        want = _descend(start, r, x[:k], radii[:k], width, k_n)
         if np.max(np.abs(x[k] - want)) > 1e-6:
             if np.max(np.abs(x[k] - start)) < 1e-9:
                 why = "it stayed where it landed: relax each grain from its landing point"
