@@ -444,8 +444,10 @@ def check_relaxation(ex, rng):
     width, seed = float(rng.uniform(6.0, 8.0)), int(rng.integers(1 << 30))
     x = _array(ex.relaxed_deposit(radii, width, k_n, seed), len(radii))
     draw = np.random.default_rng(seed)
+    sticky = np.zeros_like(x)                 # the same draws, each grain stopped where it lands
     for k, r in enumerate(radii):
         xc = draw.uniform(r, width - r)
+        sticky[k] = xc, _landing(xc, r, sticky[:k], radii[:k])
         start = np.array([xc, _landing(xc, r, x[:k], radii[:k])])
         want = _descend(start, r, x[:k], radii[:k], width, k_n)
         if np.max(np.abs(x[k] - want)) > 1e-6:
@@ -457,7 +459,6 @@ def check_relaxation(ex, rng):
             return Result(False, f"grain {k} (radius {r:.3f}) of the relaxed deposit is at {x[k].round(6).tolist()}; "
                                  f"dropped at x = {xc:.6f}, it lands at {start.round(6).tolist()} and relaxes to "
                                  f"{want.round(6).tolist()} (k_n = {k_n:.4g}): {why}")
-    sticky = _array(ex.deposit(radii, width, seed), len(radii))
     band = lambda y: float(np.sum(np.pi * radii ** 2 * ((y > 1.0) & (y < 3.0))) / (2.0 * width))
     return Result(True, f"each grain rests in the local minimum its descent reaches; between y = 1 and 3 the relaxed "
                         f"pile fills {band(x[:, 1]):.2f} of the area, the sticky one {band(sticky[:, 1]):.2f}")
